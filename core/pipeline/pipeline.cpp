@@ -1,0 +1,34 @@
+// Stage list: configure in order, process in order with per-stage timing.
+#include "core/pipeline/pipeline.hpp"
+
+#include <string>
+
+namespace moodcam {
+
+Status Pipeline::addStage(std::unique_ptr<Stage> stage)
+{
+	if (!stage)
+		return internalError("null stage");
+	const std::string name = stage->name();
+	if (!stages_.pushBack(std::move(stage)))
+		return invalidArgument("pipeline is full (" + std::to_string(kMaxStages) + " stages); cannot add '" + name + "'");
+	return Status::ok();
+}
+
+Status Pipeline::configure(const PipelineSettings &settings)
+{
+	for (auto &stage : stages_)
+		MOODCAM_TRY(stage->configure(settings).withContext(std::string("stage '") + stage->name() + "'"));
+	return Status::ok();
+}
+
+void Pipeline::process(FrameContext &ctx, const Clock &clock) noexcept
+{
+	for (std::size_t i = 0; i < stages_.size(); ++i) {
+		const std::int64_t start = clock.nowNs();
+		stages_[i]->process(ctx);
+		times_[i].add(clock.nowNs() - start);
+	}
+}
+
+} // namespace moodcam

@@ -1,0 +1,39 @@
+// One step of the per-frame pipeline (detect, landmarks, fit, map, composite, ...).
+#pragma once
+
+#include "core/base/expression.hpp"
+#include "core/base/frame_pool.hpp"
+#include "core/base/status.hpp"
+
+namespace moodcam {
+
+// What a stage may know before the first frame.
+struct PipelineSettings {
+	int width = 0;
+	int height = 0;
+	PixelFormat format = PixelFormat::Bgr888;
+	double fps = 30.0;
+	Expression target = Expression::Neutral;
+	float intensity = 1.0f;
+};
+
+// The per-frame state that stages read and fill in. The frame's pixels are edited in place;
+// later stages add their results (box, landmarks, fit, ...) here as fixed-size members.
+struct FrameContext {
+	Frame *frame = nullptr;
+	bool effectApplied = false; // false: the original frame goes out unchanged
+};
+
+class Stage
+{
+public:
+	virtual ~Stage() = default;
+	// Short lower-case name used in stats and logs ("landmarks").
+	virtual const char *name() const noexcept = 0;
+	// May allocate and fail; checks everything process() relies on.
+	virtual Status configure(const PipelineSettings &settings) = 0;
+	// No heap, no locks, no syscalls, bounded loops.
+	virtual void process(FrameContext &ctx) noexcept = 0;
+};
+
+} // namespace moodcam

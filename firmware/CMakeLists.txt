@@ -1,0 +1,19 @@
+# firmware: wiring, threads, CLI.
+find_package(Threads REQUIRED)
+
+add_library(moodcam_firmware STATIC
+  app.cpp
+  config.cpp
+  frame_loop.cpp
+  options.cpp
+  platform_factory.cpp
+  stats_report.cpp
+)
+target_link_libraries(moodcam_firmware
+  PUBLIC moodcam_core moodcam_platform_fake moodcam_platform_file moodcam_platform_system Threads::Threads
+  PRIVATE PkgConfig::TOMLPP)
+
+add_executable(moodcam main.cpp)
+target_link_libraries(moodcam PRIVATE moodcam_firmware)
+install(TARGETS moodcam RUNTIME DESTINATION bin)
+install(FILES ${PROJECT_SOURCE_DIR}/config/moodcam.toml DESTINATION /etc/moodcam)

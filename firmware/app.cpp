@@ -1,0 +1,161 @@
+// App: every failure before the first frame is one line on stderr and an exit code; after that,
+// the frame loop keeps the output going for live inputs and stops cleanly for files.
+#include "firmware/app.hpp"
+
+#include "firmware/config.hpp"
+#include "firmware/frame_loop.hpp"
+#include "firmware/options.hpp"
+#include "firmware/platform_factory.hpp"
+#include "firmware/stats_report.hpp"
+#include "platform/api/clock.hpp"
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+
+namespace moodcam {
+
+namespace {
+
+constexpr const char *kDefaultConfig = "/etc/moodcam/moodcam.toml";
+constexpr const char *kVersion = "0.1.0";
+
+std::atomic<FrameLoop *> gLoop{ nullptr };
+
+void onStopSignal(int)
+{
+	if (FrameLoop *loop = gLoop.load())
+		loop->requestStop();
+}
+
+void installStopHandlers()
+{
+	struct sigaction sa = {};
+	sa.sa_handler = onStopSignal;
+	sigemptyset(&sa.sa_mask);
+	sigaction(SIGINT, &sa, nullptr);
+	sigaction(SIGTERM, &sa, nullptr);
+}
+
+int fail(int code, const Status &status)
+{
+	std::fprintf(stderr, "moodcam: error: %s\n", status.message().c_str());
+	return code;
+}
+
+void info(const Config &cfg, const std::string &text)
+{
+	if (cfg.log.level >= LogLevel::Info)
+		std::fprintf(stderr, "moodcam: %s\n", text.c_str());
+}
+
+Result<Config> loadConfig(const Options &options)
+{
+	std::error_code ec;
+	if (options.configPath)
+		return loadConfigFile(*options.configPath);
+	if (std::filesystem::exists(kDefaultConfig, ec))
+		return loadConfigFile(kDefaultConfig);
+	return Config{};
+}
+
+Status applyOverrides(const Options &o, Config &cfg)
+{
+	if (o.input)
+		cfg.input.source = *o.input;
+	if (o.output)
+		cfg.output.sink = *o.output;
+	if (o.frames)
+		cfg.input.frames = *o.frames;
+	if (o.expression)
+		MOODCAM_TRY(setExpression("--expression", *o.expression, cfg));
+	if (o.size) {
+		MOODCAM_TRY(checkFrameSize("--size", o.size->first, o.size->second));
+		cfg.input.width = o.size->first;
+		cfg.input.height = o.size->second;
+	}
+	if (cfg.input.source.empty())
+		return invalidArgument("--input '': must not be empty");
+	if (cfg.output.sink.empty())
+		return invalidArgument("--output '': must not be empty");
+	return Status::ok();
+}
+
+} // namespace
+
+int runApp(const std::vector<std::string> &args)
+{
+	Result<Options> parsed = parseOptions(args);
+	if (!parsed)
+		return fail(kExitUsage, parsed.status());
+	const Options &options = parsed.value();
+	if (options.help) {
+		std::fputs(usageText(), stdout);
+		return kExitOk;
+	}
+	if (options.version) {
+		std::printf("moodcam %s\n", kVersion);
+		return kExitOk;
+	}
+
+	Result<Config> loaded = loadConfig(options);
+	if (!loaded)
+		return fail(kExitUsage, loaded.status());
+	Config cfg = std::move(loaded.value());
+	if (Status s = applyOverrides(options, cfg); !s)
+		return fail(kExitUsage, s);
+
+	SteadyClock clock;
+	auto source = makeSource(cfg.input, clock);
+	if (!source)
+		return fail(kExitInput, source.status());
+	if (Status s = source.value()->open(); !s)
+		return fail(kExitInput, s);
+	const SourceInfo &in = source.value()->info();
+	info(cfg, "input: " + in.description);
+
+	auto sink = makeSink(cfg.output);
+	if (!sink)
+		return fail(kExitOutput, sink.status());
+	if (Status s = sink.value()->open({ in.width, in.height, in.fps }); !s)
+		return fail(kExitOutput, s);
+	info(cfg, "output: " + sink.value()->description() + ", expression " + expressionName(cfg.effect.expression));
+
+	// Passthrough: the stage list is empty until the face stages are added here.
+	Pipeline pipeline;
+	PipelineSettings settings;
+	settings.width = in.width;
+	settings.height = in.height;
+	settings.fps = in.fps;
+	settings.target = cfg.effect.expression;
+	settings.intensity = static_cast<float>(cfg.effect.intensity);
+	if (Status s = pipeline.configure(settings); !s)
+		return fail(kExitUsage, s);
+
+	FrameLoop loop(*source.value(), pipeline, *sink.value(), clock);
+	FrameLoopSettings loopSettings;
+	loopSettings.queueDepth = cfg.pipeline.queueDepth;
+	loopSettings.maxFrames = cfg.input.frames;
+	loopSettings.dropWhenBehind = in.live;
+	if (Status s = loop.configure(loopSettings); !s)
+		return fail(kExitUsage, s);
+
+	gLoop.store(&loop);
+	installStopHandlers();
+	const Status ran = loop.run();
+	gLoop.store(nullptr);
+	const Status closed = sink.value()->close();
+
+	if (options.stats)
+		std::printf("%s\n", statsJson(loop).c_str());
+	if (!ran)
+		return fail(kExitRuntime, ran);
+	if (!closed)
+		return fail(kExitOutput, closed);
+	info(cfg, "done: " + std::to_string(loop.counters().framesOut.load()) + " frames written" +
+			  (loop.stopRequested() ? " (stopped by signal)" : ""));
+	return kExitOk;
+}
+
+} // namespace moodcam

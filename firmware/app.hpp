@@ -1,0 +1,21 @@
+// The firmware's life cycle: options -> config -> back ends -> frame loop -> report.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace moodcam {
+
+// Exit codes of moodcam.
+enum ExitCode : int {
+	kExitOk = 0,
+	kExitRuntime = 1, // the input or output failed while running
+	kExitUsage = 2,   // bad flags or config
+	kExitInput = 3,   // the input could not be opened
+	kExitOutput = 4,  // the output could not be opened or finalised
+};
+
+// Runs the firmware with argv (without argv[0]); returns the exit code.
+int runApp(const std::vector<std::string> &args);
+
+} // namespace moodcam

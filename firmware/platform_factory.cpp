@@ -1,0 +1,85 @@
+// Source and sink selection by the shape of the config string.
+#include "firmware/platform_factory.hpp"
+
+#include "firmware/paced_source.hpp"
+#include "platform/fake/fake_camera.hpp"
+#include "platform/fake/recording_sink.hpp"
+#include "platform/file/file_sinks.hpp"
+#include "platform/file/file_sources.hpp"
+
+#include <algorithm>
+#include <filesystem>
+
+namespace moodcam {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+bool startsWith(const std::string &s, const char *prefix)
+{
+	return s.rfind(prefix, 0) == 0;
+}
+
+std::string lowerExtension(const std::string &path)
+{
+	std::string ext = fs::path(path).extension().string();
+	std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+	return ext;
+}
+
+} // namespace
+
+Result<std::unique_ptr<CameraSource>> makeSource(const InputConfig &input, Clock &clock)
+{
+	const std::string &src = input.source;
+	if (startsWith(src, "camera:") || startsWith(src, "v4l2:"))
+		return unavailable("input '" + src + "': camera back ends are not part of this build");
+
+	std::unique_ptr<CameraSource> source;
+	if (src == "test-pattern") {
+		FakeCameraScript script;
+		script.width = input.width > 0 ? input.width : 1280;
+		script.height = input.height > 0 ? input.height : 720;
+		script.fps = input.fps;
+		script.live = input.realtime;
+		script.frames = input.frames > 0 ? input.frames : -1;
+		return std::unique_ptr<CameraSource>(std::make_unique<FakeCamera>(script, &clock));
+	}
+
+	FileSourceOptions options;
+	options.width = input.width;
+	options.height = input.height;
+	options.frames = input.frames;
+	options.fps = input.fps;
+	std::error_code ec;
+	if (fs::is_directory(src, ec))
+		source = makeImageFolderSource(src, options);
+	else if (isImagePath(src))
+		source = makeStillImageSource(src, options);
+	else
+		source = makeVideoFileSource(src, options);
+	if (input.realtime)
+		source = std::make_unique<PacedSource>(std::move(source), input.fps, clock);
+	return source;
+}
+
+Result<std::unique_ptr<VideoSink>> makeSink(const OutputConfig &output)
+{
+	const std::string &sink = output.sink;
+	if (startsWith(sink, "v4l2:") || sink == "hdmi")
+		return unavailable("output '" + sink + "': device back ends are not part of this build");
+	if (sink == "null")
+		return std::unique_ptr<VideoSink>(std::make_unique<NullSink>());
+	std::error_code ec;
+	if (sink.back() == '/' || fs::is_directory(sink, ec))
+		return makePngSequenceSink(sink.back() == '/' ? sink : sink + "/");
+	const std::string ext = lowerExtension(sink);
+	if (sink.find('%') != std::string::npos && ext == ".png")
+		return makePngSequenceSink(sink);
+	if (ext == ".mp4" || ext == ".avi" || ext == ".mkv" || ext == ".mov")
+		return makeVideoFileSink(sink, output.codec);
+	return invalidArgument("output '" + sink + "': unknown kind of output; use null, a video file (.mp4, .avi, .mkv, .mov), a folder/ or frames/%06d.png");
+}
+
+} // namespace moodcam

@@ -1,0 +1,18 @@
+// The one place that chooses between real and fake back ends, from config.
+#pragma once
+
+#include "core/base/clock.hpp"
+#include "firmware/config.hpp"
+#include "platform/api/camera_source.hpp"
+#include "platform/api/video_sink.hpp"
+
+#include <memory>
+
+namespace moodcam {
+
+// The source the config names (not yet opened).
+Result<std::unique_ptr<CameraSource>> makeSource(const InputConfig &input, Clock &clock);
+// The sink the config names (not yet opened).
+Result<std::unique_ptr<VideoSink>> makeSink(const OutputConfig &output);
+
+} // namespace moodcam

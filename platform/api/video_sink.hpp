@@ -1,0 +1,33 @@
+// Where frames go: a V4L2 loopback, HDMI, a video file, a PNG sequence, nowhere.
+#pragma once
+
+#include "core/base/error_text.hpp"
+#include "core/base/image.hpp"
+#include "core/base/status.hpp"
+
+#include <string>
+
+namespace moodcam {
+
+struct SinkFormat {
+	int width = 0;
+	int height = 0;
+	double fps = 30.0;
+};
+
+class VideoSink
+{
+public:
+	virtual ~VideoSink() = default;
+
+	// Opens the output for frames of this shape. May allocate and fail.
+	virtual Status open(const SinkFormat &format) = 0;
+	// Writes one frame (any pixel format the sink can convert from). False: see lastError().
+	virtual bool write(const ImageView &frame) noexcept = 0;
+	virtual const char *lastError() const noexcept = 0;
+	// Flushes and finalises (a video file's index). Safe to call twice.
+	virtual Status close() = 0;
+	virtual std::string description() const = 0;
+};
+
+} // namespace moodcam

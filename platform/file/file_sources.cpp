@@ -1,0 +1,300 @@
+// File inputs through OpenCV: decode into a reused BGR buffer, resize if asked, convert into the slot.
+#include "platform/file/file_sources.hpp"
+
+#include "core/base/color_convert.hpp"
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <system_error>
+#include <vector>
+
+namespace moodcam {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string lowerExtension(const std::string &path)
+{
+	std::string ext = fs::path(path).extension().string();
+	std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+	return ext;
+}
+
+// "input 'x': " + why the path cannot be a file we read.
+Status checkReadableFile(const std::string &what, const std::string &path)
+{
+	std::error_code ec;
+	const auto st = fs::status(path, ec);
+	if (ec || !fs::exists(st))
+		return notFound(what + " '" + path + "': no such file");
+	if (fs::is_directory(st))
+		return invalidArgument(what + " '" + path + "': is a folder, expected a file");
+	if (fs::file_size(path, ec) == 0)
+		return invalidArgument(what + " '" + path + "': file is empty");
+	return Status::ok();
+}
+
+ImageView viewOf(cv::Mat &m)
+{
+	ImageView v;
+	v.planes[0] = m.data;
+	v.strides[0] = m.step[0];
+	v.width = m.cols;
+	v.height = m.rows;
+	v.format = PixelFormat::Bgr888;
+	return v;
+}
+
+// Shared tail of every file source: bring a decoded BGR frame to dst's size and format.
+class FrameFitter
+{
+public:
+	bool fit(cv::Mat &decoded, const ImageView &dst, ErrorText &error, const std::string &name) noexcept
+	{
+		cv::Mat *src = &decoded;
+		if (decoded.channels() == 1 || decoded.channels() == 4) {
+			cv::cvtColor(decoded, bgr_, decoded.channels() == 1 ? cv::COLOR_GRAY2BGR : cv::COLOR_BGRA2BGR);
+			src = &bgr_;
+		}
+		if (src->depth() != CV_8U) {
+			error.set("input '%s': %d-bit pixels are not supported, expected 8-bit", name.c_str(), src->depth() == CV_16U ? 16 : 32);
+			return false;
+		}
+		if (src->cols != dst.width || src->rows != dst.height) {
+			cv::resize(*src, resized_, cv::Size(dst.width, dst.height), 0, 0, cv::INTER_AREA);
+			src = &resized_;
+		}
+		if (!convertImage(viewOf(*src), dst)) {
+			error.set("input '%s': cannot convert %dx%d frame to %s", name.c_str(), src->cols, src->rows, pixelFormatName(dst.format));
+			return false;
+		}
+		return true;
+	}
+
+private:
+	cv::Mat bgr_, resized_;
+};
+
+void pickSize(const FileSourceOptions &options, int nativeW, int nativeH, SourceInfo &info)
+{
+	info.width = options.width > 0 ? options.width : nativeW;
+	info.height = options.height > 0 ? options.height : nativeH;
+}
+
+std::string sizeText(int w, int h)
+{
+	return std::to_string(w) + "x" + std::to_string(h);
+}
+
+class VideoFileSource final : public CameraSource
+{
+public:
+	VideoFileSource(std::string path, FileSourceOptions options) : path_(std::move(path)), options_(options) {}
+
+	Status open() override
+	{
+		MOODCAM_TRY(checkReadableFile("input", path_));
+		if (!capture_.open(path_, cv::CAP_FFMPEG) || !capture_.isOpened())
+			return invalidArgument("input '" + path_ + "': cannot open as a video (truncated, corrupt or not a video)");
+		// Decode the first frame now, so a file that opens but does not decode fails here.
+		if (!capture_.read(frame_) || frame_.empty())
+			return invalidArgument("input '" + path_ + "': no decodable frame (truncated or corrupt video)");
+		havePending_ = true;
+		const double fps = capture_.get(cv::CAP_PROP_FPS);
+		info_.fps = std::isfinite(fps) && fps > 0 ? fps : options_.fps;
+		const double count = capture_.get(cv::CAP_PROP_FRAME_COUNT);
+		containerFrames_ = std::isfinite(count) && count > 0 ? static_cast<std::int64_t>(count) : -1;
+		info_.frameCount = containerFrames_;
+		if (options_.frames > 0 && (info_.frameCount < 0 || options_.frames < info_.frameCount))
+			info_.frameCount = options_.frames;
+		pickSize(options_, frame_.cols, frame_.rows, info_);
+		info_.live = false;
+		info_.description = "video '" + path_ + "' " + sizeText(frame_.cols, frame_.rows) + " @" + std::to_string(static_cast<int>(std::lround(info_.fps))) +
+				    " fps" + (containerFrames_ > 0 ? ", " + std::to_string(containerFrames_) + " frames" : "");
+		return Status::ok();
+	}
+
+	const SourceInfo &info() const noexcept override { return info_; }
+	const char *lastError() const noexcept override { return error_.c_str(); }
+
+	ReadResult read(const ImageView &dst) noexcept override
+	{
+		if (options_.frames > 0 && delivered_ >= options_.frames)
+			return ReadResult::End;
+		if (!havePending_) {
+			if (!capture_.read(frame_) || frame_.empty()) {
+				// A container that promised more frames than decode is a truncated file. One frame of
+				// slack: some containers round their count.
+				if (containerFrames_ > 0 && delivered_ + 1 < containerFrames_) {
+					error_.set("input '%s': truncated or corrupt: decoding stopped after %lld of %lld frames", path_.c_str(),
+						   static_cast<long long>(delivered_), static_cast<long long>(containerFrames_));
+					return ReadResult::Error;
+				}
+				return ReadResult::End;
+			}
+		}
+		havePending_ = false;
+		if (!fitter_.fit(frame_, dst, error_, path_))
+			return ReadResult::Error;
+		++delivered_;
+		return ReadResult::Frame;
+	}
+
+private:
+	std::string path_;
+	FileSourceOptions options_;
+	SourceInfo info_;
+	ErrorText error_;
+	cv::VideoCapture capture_;
+	cv::Mat frame_;
+	FrameFitter fitter_;
+	bool havePending_ = false;
+	std::int64_t containerFrames_ = -1;
+	std::int64_t delivered_ = 0;
+};
+
+Status decodeImage(const std::string &path, cv::Mat &out)
+{
+	MOODCAM_TRY(checkReadableFile("input", path));
+	out = cv::imread(path, cv::IMREAD_UNCHANGED);
+	if (out.empty())
+		return invalidArgument("input '" + path + "': cannot decode as an image (truncated, corrupt or unknown format)");
+	return Status::ok();
+}
+
+class StillImageSource final : public CameraSource
+{
+public:
+	StillImageSource(std::string path, FileSourceOptions options) : path_(std::move(path)), options_(options) {}
+
+	Status open() override
+	{
+		MOODCAM_TRY(decodeImage(path_, image_));
+		pickSize(options_, image_.cols, image_.rows, info_);
+		info_.fps = options_.fps;
+		info_.live = false;
+		info_.frameCount = options_.frames > 0 ? options_.frames : -1;
+		info_.description = "image '" + path_ + "' " + sizeText(image_.cols, image_.rows) + " x " +
+				    (options_.frames > 0 ? std::to_string(options_.frames) : std::string("endless"));
+		return Status::ok();
+	}
+	const SourceInfo &info() const noexcept override { return info_; }
+	const char *lastError() const noexcept override { return error_.c_str(); }
+
+	ReadResult read(const ImageView &dst) noexcept override
+	{
+		if (options_.frames > 0 && delivered_ >= options_.frames)
+			return ReadResult::End;
+		if (!fitter_.fit(image_, dst, error_, path_))
+			return ReadResult::Error;
+		++delivered_;
+		return ReadResult::Frame;
+	}
+
+private:
+	std::string path_;
+	FileSourceOptions options_;
+	SourceInfo info_;
+	ErrorText error_;
+	cv::Mat image_;
+	FrameFitter fitter_;
+	std::int64_t delivered_ = 0;
+};
+
+class ImageFolderSource final : public CameraSource
+{
+public:
+	ImageFolderSource(std::string path, FileSourceOptions options) : path_(std::move(path)), options_(options) {}
+
+	Status open() override
+	{
+		std::error_code ec;
+		if (!fs::is_directory(path_, ec))
+			return notFound("input '" + path_ + "': no such folder");
+		for (const auto &entry : fs::directory_iterator(path_, ec))
+			if (entry.is_regular_file() && isImagePath(entry.path().string()))
+				files_.push_back(entry.path().string());
+		if (ec)
+			return ioError("input '" + path_ + "': cannot list folder: " + ec.message());
+		if (files_.empty())
+			return invalidArgument("input '" + path_ + "': folder holds no images (.png, .jpg, ...)");
+		std::sort(files_.begin(), files_.end());
+		cv::Mat first;
+		MOODCAM_TRY(decodeImage(files_[0], first));
+		pickSize(options_, first.cols, first.rows, info_);
+		nativeW_ = first.cols;
+		nativeH_ = first.rows;
+		info_.fps = options_.fps;
+		info_.live = false;
+		info_.frameCount = static_cast<std::int64_t>(files_.size());
+		if (options_.frames > 0 && options_.frames < info_.frameCount)
+			info_.frameCount = options_.frames;
+		info_.description = "folder '" + path_ + "' " + std::to_string(files_.size()) + " images " + sizeText(first.cols, first.rows);
+		return Status::ok();
+	}
+	const SourceInfo &info() const noexcept override { return info_; }
+	const char *lastError() const noexcept override { return error_.c_str(); }
+
+	ReadResult read(const ImageView &dst) noexcept override
+	{
+		if (next_ >= static_cast<std::size_t>(info_.frameCount))
+			return ReadResult::End;
+		const std::string &file = files_[next_++];
+		image_ = cv::imread(file, cv::IMREAD_UNCHANGED);
+		if (image_.empty()) {
+			error_.set("input '%s': cannot decode as an image (truncated, corrupt or unknown format)", file.c_str());
+			return ReadResult::Error;
+		}
+		if (options_.width == 0 && (image_.cols != nativeW_ || image_.rows != nativeH_)) {
+			error_.set("input '%s': image is %dx%d, the folder's first image is %dx%d", file.c_str(), image_.cols, image_.rows, nativeW_, nativeH_);
+			return ReadResult::Error;
+		}
+		if (!fitter_.fit(image_, dst, error_, file))
+			return ReadResult::Error;
+		return ReadResult::Frame;
+	}
+
+private:
+	std::string path_;
+	FileSourceOptions options_;
+	SourceInfo info_;
+	ErrorText error_;
+	std::vector<std::string> files_;
+	std::size_t next_ = 0;
+	int nativeW_ = 0, nativeH_ = 0;
+	cv::Mat image_;
+	FrameFitter fitter_;
+};
+
+} // namespace
+
+bool isImagePath(const std::string &path)
+{
+	static const char *const kExt[] = { ".png", ".jpg", ".jpeg", ".bmp", ".ppm", ".pgm", ".tif", ".tiff", ".webp" };
+	const std::string ext = lowerExtension(path);
+	return std::any_of(std::begin(kExt), std::end(kExt), [&](const char *e) { return ext == e; });
+}
+
+std::unique_ptr<CameraSource> makeVideoFileSource(const std::string &path, const FileSourceOptions &options)
+{
+	return std::make_unique<VideoFileSource>(path, options);
+}
+std::unique_ptr<CameraSource> makeStillImageSource(const std::string &path, const FileSourceOptions &options)
+{
+	return std::make_unique<StillImageSource>(path, options);
+}
+std::unique_ptr<CameraSource> makeImageFolderSource(const std::string &path, const FileSourceOptions &options)
+{
+	return std::make_unique<ImageFolderSource>(path, options);
+}
+
+} // namespace moodcam
