@@ -71,10 +71,11 @@ void FrameLoop::captureThread() noexcept
 		consecutiveErrors = 0;
 		captureTimes_.add(end - start);
 		frame.sequence = sequence++;
-		frame.captureNs = end;
+		const std::int64_t sensorNs = source_.lastTimestampNs();
+		frame.captureNs = sensorNs >= 0 ? sensorNs : end;
 		newestSequence_.store(static_cast<std::int64_t>(frame.sequence), std::memory_order_relaxed);
 		if (counters_.framesIn.fetch_add(1, std::memory_order_relaxed) == 0)
-			counters_.firstCaptureNs.store(end, std::memory_order_relaxed);
+			counters_.firstCaptureNs.store(frame.captureNs, std::memory_order_relaxed);
 		if (intoSpare) {
 			counters_.dropped.fetch_add(1, std::memory_order_relaxed);
 			continue;

@@ -30,9 +30,11 @@ public:
 	ReadResult read(const ImageView &dst) noexcept override
 	{
 		clock_.sleepUntilNs(nextNs_);
+		lastNs_ = nextNs_;
 		nextNs_ += static_cast<std::int64_t>(1e9 / fps_);
 		return inner_->read(dst);
 	}
+	std::int64_t lastTimestampNs() const noexcept override { return lastNs_; }
 	const char *lastError() const noexcept override { return inner_->lastError(); }
 	void interrupt() noexcept override { inner_->interrupt(); }
 
@@ -42,6 +44,7 @@ private:
 	Clock &clock_;
 	SourceInfo info_;
 	std::int64_t nextNs_ = 0;
+	std::int64_t lastNs_ = -1;
 };
 
 } // namespace moodcam

@@ -39,6 +39,9 @@ public:
 	virtual const SourceInfo &info() const noexcept = 0;
 	// Fills dst (of info()'s size, any pixel format) with the next frame, converting as needed.
 	virtual ReadResult read(const ImageView &dst) noexcept = 0;
+	// When the last frame was taken, on the loop's clock, if the source knows (a sensor
+	// timestamp); -1 lets the loop stamp it when read() returns.
+	virtual std::int64_t lastTimestampNs() const noexcept { return -1; }
 	// Why the last read() returned Error; names the source.
 	virtual const char *lastError() const noexcept = 0;
 	// Asks a blocked read() to return soon (from another thread). Default: reads never block long.

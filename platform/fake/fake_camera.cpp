@@ -40,7 +40,9 @@ ReadResult FakeCamera::read(const ImageView &dst) noexcept
 	if (script_.frames >= 0 && delivered_.load() >= script_.frames)
 		return ReadResult::End;
 	if (script_.live) {
+		// A sensor exposes on its own schedule: a late read gets a frame that is already old.
 		clock_->sleepUntilNs(nextDueNs_);
+		lastTimestampNs_ = nextDueNs_;
 		nextDueNs_ += static_cast<std::int64_t>(1e9 / script_.fps);
 	}
 	for (const auto &fault : script_.faults) {

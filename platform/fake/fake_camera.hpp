@@ -33,6 +33,7 @@ public:
 	Status open() override;
 	const SourceInfo &info() const noexcept override { return info_; }
 	ReadResult read(const ImageView &dst) noexcept override;
+	std::int64_t lastTimestampNs() const noexcept override { return lastTimestampNs_; }
 	const char *lastError() const noexcept override { return error_.c_str(); }
 	void interrupt() noexcept override { interrupted_.store(true); }
 
@@ -51,6 +52,7 @@ private:
 	std::int64_t reads_ = 0;
 	std::atomic<std::int64_t> delivered_{ 0 };
 	std::int64_t nextDueNs_ = 0;
+	std::int64_t lastTimestampNs_ = -1;
 	std::atomic<bool> interrupted_{ false };
 	std::vector<std::uint8_t> scratch_; // BGR pattern when dst is another format
 };

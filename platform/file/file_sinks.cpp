@@ -145,14 +145,21 @@ class PngSequenceSink final : public VideoSink
 public:
 	explicit PngSequenceSink(std::string pattern) : pattern_(std::move(pattern))
 	{
-		if (!pattern_.empty() && pattern_.back() == '/')
+		if (!pattern_.empty() && pattern_.back() == '/') {
 			pattern_ += "frame_%06d.png";
+			createFolder_ = true;
+		}
 	}
 
 	Status open(const SinkFormat &) override
 	{
 		if (!validFramePattern(pattern_))
 			return invalidArgument("output '" + pattern_ + "': a PNG sequence needs one number field such as %06d");
+		// "out/" names a folder to fill: make it (one level, inside a folder that exists).
+		const fs::path folder = fs::path(pattern_).parent_path();
+		std::error_code ec;
+		if (createFolder_ && !fs::exists(folder, ec) && fs::is_directory(folder.parent_path().empty() ? "." : folder.parent_path(), ec))
+			fs::create_directory(folder, ec);
 		MOODCAM_TRY(checkWritableFolder("output", pattern_, fs::path(pattern_).parent_path()));
 		return Status::ok();
 	}
@@ -185,6 +192,7 @@ public:
 
 private:
 	std::string pattern_;
+	bool createFolder_ = false;
 	cv::Mat buffer_;
 	ErrorText error_;
 	std::int64_t index_ = 0;

@@ -1,0 +1,188 @@
+// Frame loop: order and completeness for files, bounded latency with drops for live sources,
+// clean stops and failures that name their cause.
+#include "firmware/frame_loop.hpp"
+
+#include "platform/api/clock.hpp"
+#include "platform/fake/fake_camera.hpp"
+#include "platform/fake/recording_sink.hpp"
+
+#include <gtest/gtest.h>
+
+#include <thread>
+
+using namespace moodcam;
+
+namespace {
+
+// Deliberately slow: stands in for a stage that misses its budget.
+class SlowStage final : public Stage
+{
+public:
+	explicit SlowStage(std::chrono::milliseconds cost) : cost_(cost) {}
+	const char *name() const noexcept override { return "slow"; }
+	Status configure(const PipelineSettings &) override { return Status::ok(); }
+	void process(FrameContext &) noexcept override { std::this_thread::sleep_for(cost_); }
+
+private:
+	std::chrono::milliseconds cost_;
+};
+
+FakeCameraScript smallCamera(bool live, std::int64_t frames)
+{
+	FakeCameraScript s;
+	s.width = 64;
+	s.height = 32;
+	s.live = live;
+	s.frames = frames;
+	s.fps = 100;
+	return s;
+}
+
+struct Rig {
+	Rig(FakeCameraScript script, std::int64_t failAtWrite = -1) : camera(std::move(script), &clock), sink(4096, failAtWrite)
+	{
+		EXPECT_TRUE(camera.open().isOk());
+		EXPECT_TRUE(sink.open({ 64, 32, 100 }).isOk());
+	}
+	SteadyClock clock;
+	FakeCamera camera;
+	RecordingSink sink;
+	Pipeline pipeline;
+};
+
+} // namespace
+
+TEST(FrameLoop, FileLikeSourceDeliversEveryFrameInOrder)
+{
+	Rig rig(smallCamera(false, 500));
+	FrameLoop loop(rig.camera, rig.pipeline, rig.sink, rig.clock);
+	ASSERT_TRUE(loop.configure({}).isOk());
+	ASSERT_TRUE(loop.run().isOk());
+	ASSERT_EQ(rig.sink.frames().size(), 500u);
+	for (std::size_t i = 0; i < 500; ++i)
+		ASSERT_EQ(rig.sink.frames()[i].stamp, i);
+	EXPECT_EQ(loop.counters().framesIn.load(), 500);
+	EXPECT_EQ(loop.counters().framesOut.load(), 500);
+	EXPECT_EQ(loop.counters().dropped.load(), 0);
+	EXPECT_GT(loop.fps(), 0.0);
+}
+
+TEST(FrameLoop, SlowStageOnALiveSourceDropsFramesAndKeepsLatencyBounded)
+{
+	// 100 fps camera, a 25 ms stage: 3 of every 4 frames cannot be processed.
+	auto runWith = [](bool drop, std::int64_t &dropped, std::int64_t &maxAge, double &p99Ms, std::int64_t &out) {
+		Rig rig(smallCamera(true, -1));
+		ASSERT_TRUE(rig.pipeline.addStage(std::make_unique<SlowStage>(std::chrono::milliseconds(25))).isOk());
+		FrameLoop loop(rig.camera, rig.pipeline, rig.sink, rig.clock);
+		FrameLoopSettings settings;
+		settings.dropWhenBehind = drop;
+		settings.maxFrames = 80;
+		ASSERT_TRUE(loop.configure(settings).isOk());
+		ASSERT_TRUE(loop.run().isOk());
+		const auto &c = loop.counters();
+		EXPECT_EQ(c.framesIn.load(), c.framesOut.load() + c.dropped.load()) << "every frame is written or counted as dropped";
+		dropped = c.dropped.load();
+		maxAge = c.maxAgeFrames.load();
+		p99Ms = loop.latencies().summarize().p99Ms;
+		out = c.framesOut.load();
+	};
+	std::int64_t dropped = 0, maxAge = 0, out = 0;
+	double p99 = 0;
+	runWith(true, dropped, maxAge, p99, out);
+	EXPECT_GT(dropped, 30);
+	EXPECT_GT(out, 5);
+	// Depth 2 on each side: a written frame is at most a few frames older than the newest capture.
+	EXPECT_LE(maxAge, 2 * 2 + 4);
+	EXPECT_LT(p99, 250.0);
+
+	// Without the drop policy the same run queues up: every frame is kept, and latency grows.
+	std::int64_t keptDropped = 0, keptAge = 0, keptOut = 0;
+	double keptP99 = 0;
+	runWith(false, keptDropped, keptAge, keptP99, keptOut);
+	EXPECT_EQ(keptDropped, 0);
+	EXPECT_EQ(keptOut, 80);
+	EXPECT_GT(keptP99, 2 * p99);
+}
+
+TEST(FrameLoop, RequestStopEndsAnEndlessRunWithoutLosingQueuedFrames)
+{
+	Rig rig(smallCamera(false, -1));
+	FrameLoop loop(rig.camera, rig.pipeline, rig.sink, rig.clock);
+	ASSERT_TRUE(loop.configure({}).isOk());
+	std::thread stopper([&] {
+		std::this_thread::sleep_for(std::chrono::milliseconds(100));
+		loop.requestStop();
+	});
+	ASSERT_TRUE(loop.run().isOk());
+	stopper.join();
+	EXPECT_GT(loop.counters().framesOut.load(), 0);
+	EXPECT_EQ(loop.counters().framesIn.load(), loop.counters().framesOut.load());
+	EXPECT_EQ(loop.counters().dropped.load(), 0);
+}
+
+TEST(FrameLoop, SinkFailureStopsAFileRunWithTheSinksMessage)
+{
+	Rig rig(smallCamera(false, 200), 10);
+	FrameLoop loop(rig.camera, rig.pipeline, rig.sink, rig.clock);
+	ASSERT_TRUE(loop.configure({}).isOk());
+	const Status s = loop.run();
+	ASSERT_FALSE(s.isOk());
+	EXPECT_NE(s.message().find("scripted failure at write 10"), std::string::npos) << s.message();
+	EXPECT_LT(loop.counters().framesIn.load(), 200);
+}
+
+TEST(FrameLoop, SourceErrorStopsAFileRunButNotALiveOne)
+{
+	{
+		FakeCameraScript script = smallCamera(false, 50);
+		script.faults = { { 7, ReadResult::Error } };
+		Rig rig(script);
+		FrameLoop loop(rig.camera, rig.pipeline, rig.sink, rig.clock);
+		ASSERT_TRUE(loop.configure({}).isOk());
+		const Status s = loop.run();
+		ASSERT_FALSE(s.isOk());
+		EXPECT_NE(s.message().find("scripted error at read 7"), std::string::npos);
+		EXPECT_EQ(loop.counters().framesOut.load(), 7);
+	}
+	{
+		FakeCameraScript script = smallCamera(true, 30);
+		script.fps = 1000;
+		script.faults = { { 3, ReadResult::Error }, { 4, ReadResult::Timeout }, { 9, ReadResult::Error } };
+		Rig rig(script);
+		FrameLoop loop(rig.camera, rig.pipeline, rig.sink, rig.clock);
+		FrameLoopSettings settings;
+		settings.dropWhenBehind = true;
+		ASSERT_TRUE(loop.configure(settings).isOk());
+		ASSERT_TRUE(loop.run().isOk());
+		EXPECT_EQ(loop.counters().sourceErrors.load(), 2);
+		EXPECT_EQ(loop.counters().sourceTimeouts.load(), 1);
+		EXPECT_EQ(loop.counters().framesIn.load(), 30);
+	}
+}
+
+TEST(FrameLoop, LiveSourceThatKeepsFailingEndsTheLoop)
+{
+	FakeCameraScript script = smallCamera(true, -1);
+	script.fps = 1000;
+	for (int i = 0; i < 10; ++i)
+		script.faults.push_back({ i, ReadResult::Error });
+	Rig rig(script);
+	FrameLoop loop(rig.camera, rig.pipeline, rig.sink, rig.clock);
+	FrameLoopSettings settings;
+	settings.dropWhenBehind = true;
+	settings.maxConsecutiveSourceErrors = 5;
+	ASSERT_TRUE(loop.configure(settings).isOk());
+	const Status s = loop.run();
+	EXPECT_FALSE(s.isOk());
+	EXPECT_EQ(loop.counters().sourceErrors.load(), 5);
+}
+
+TEST(FrameLoop, RejectsBadQueueDepth)
+{
+	Rig rig(smallCamera(false, 1));
+	FrameLoop loop(rig.camera, rig.pipeline, rig.sink, rig.clock);
+	FrameLoopSettings settings;
+	settings.queueDepth = 0;
+	EXPECT_FALSE(loop.configure(settings).isOk());
+	EXPECT_FALSE(loop.run().isOk());
+}

@@ -1,0 +1,200 @@
+// The moodcam binary end to end: lossless passthrough, frame counts, one-line errors with exit
+// codes for bad config, input and output, and a clean stop on SIGINT/SIGTERM.
+#include "tests/support/run_process.hpp"
+#include "tests/support/temp_dir.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <thread>
+
+using namespace moodcam::test;
+
+namespace {
+
+ProcessResult runMoodcam(std::vector<std::string> args)
+{
+	args.insert(args.begin(), binPath("moodcam"));
+	return runProcess(args);
+}
+
+std::vector<std::string> lines(const std::string &text)
+{
+	std::vector<std::string> out;
+	std::size_t start = 0;
+	while (start < text.size()) {
+		const std::size_t end = text.find('\n', start);
+		out.push_back(text.substr(start, end - start));
+		if (end == std::string::npos)
+			break;
+		start = end + 1;
+	}
+	return out;
+}
+
+// A failure is one "moodcam: error:" line on stderr (the last one), a given exit code, and no
+// signal. (Decoders may print their own complaint first, e.g. "libpng error: Read Error".)
+void expectOneLineError(const ProcessResult &r, int exitCode, const std::string &needle)
+{
+	EXPECT_EQ(r.signal, 0) << "crashed with signal " << r.signal;
+	EXPECT_EQ(r.exitCode, exitCode) << r.err;
+	const auto errLines = lines(r.err);
+	int errors = 0;
+	for (const auto &l : errLines)
+		errors += l.rfind("moodcam: error:", 0) == 0;
+	EXPECT_EQ(errors, 1) << r.err;
+	ASSERT_FALSE(errLines.empty());
+	EXPECT_EQ(errLines.back().rfind("moodcam: error: ", 0), 0u) << r.err;
+	EXPECT_NE(errLines.back().find(needle), std::string::npos) << "expected '" << needle << "' in: " << r.err;
+}
+
+std::string writeFile(const TempDir &dir, const std::string &name, const std::string &text)
+{
+	const std::string path = dir / name;
+	std::ofstream(path) << text;
+	return path;
+}
+
+cv::Mat noiseImage(int w, int h, unsigned seed)
+{
+	cv::Mat m(h, w, CV_8UC3);
+	std::mt19937 rng(seed);
+	for (std::size_t i = 0; i < m.total() * 3; ++i)
+		m.data[i] = static_cast<std::uint8_t>(rng());
+	return m;
+}
+
+} // namespace
+
+TEST(MoodcamCli, PngSequencePassthroughIsBitExact)
+{
+	TempDir dir;
+	std::filesystem::create_directory(dir / "in");
+	std::vector<cv::Mat> frames;
+	for (unsigned i = 0; i < 6; ++i) {
+		frames.push_back(noiseImage(96, 64, i + 1));
+		char name[32];
+		std::snprintf(name, sizeof(name), "in/%03u.png", i);
+		ASSERT_TRUE(cv::imwrite(dir / name, frames.back()));
+	}
+	const ProcessResult r = runMoodcam({ "--input", dir / "in", "--output", dir / "out/", "--size", "0x0" });
+	ASSERT_EQ(r.exitCode, 0) << r.err;
+	for (unsigned i = 0; i < frames.size(); ++i) {
+		char name[32];
+		std::snprintf(name, sizeof(name), "out/frame_%06u.png", i);
+		const cv::Mat back = cv::imread(dir / name, cv::IMREAD_UNCHANGED);
+		ASSERT_FALSE(back.empty()) << name;
+		EXPECT_EQ(cv::norm(back, frames[i], cv::NORM_INF), 0.0) << name;
+	}
+	EXPECT_FALSE(std::filesystem::exists(dir / "out/frame_000006.png"));
+}
+
+TEST(MoodcamCli, VideoOutputHasAsManyFramesAsTheInput)
+{
+	TempDir dir;
+	const ProcessResult a = runMoodcam({ "--input", "test-pattern", "--size", "320x240", "--frames", "45", "--output", dir / "in.mp4" });
+	ASSERT_EQ(a.exitCode, 0) << a.err;
+	const ProcessResult b = runMoodcam({ "--input", dir / "in.mp4", "--output", dir / "out.mp4", "--size", "0x0", "--stats" });
+	ASSERT_EQ(b.exitCode, 0) << b.err;
+	cv::VideoCapture cap(dir / "out.mp4");
+	ASSERT_TRUE(cap.isOpened());
+	int n = 0;
+	cv::Mat f;
+	while (cap.read(f)) {
+		EXPECT_EQ(f.cols, 320);
+		++n;
+	}
+	EXPECT_EQ(n, 45);
+	EXPECT_NE(b.out.find("\"frames_in\":45,"), std::string::npos) << b.out;
+	EXPECT_NE(b.out.find("\"frames_out\":45,"), std::string::npos) << b.out;
+	EXPECT_EQ(lines(b.out).size(), 1u) << "--stats prints one JSON object on one line";
+}
+
+TEST(MoodcamCli, BadConfigIsOneLineAndExitCodeTwo)
+{
+	TempDir dir;
+	expectOneLineError(runMoodcam({ "--config", writeFile(dir, "a.toml", "[input]\nsorce = \"x\"\n") }), 2, "unknown key 'input.sorce'");
+	expectOneLineError(runMoodcam({ "--config", writeFile(dir, "b.toml", "[input]\nfps = \"fast\"\n") }), 2,
+			   "input.fps: expected a number, got a string \"fast\"");
+	expectOneLineError(runMoodcam({ "--config", writeFile(dir, "c.toml", "[effect]\nintensity = 7\n") }), 2,
+			   "effect.intensity = 7: out of range");
+	expectOneLineError(runMoodcam({ "--config", dir / "missing.toml" }), 2, "missing.toml': no such file");
+	expectOneLineError(runMoodcam({ "--config", writeFile(dir, "d.toml", "[input\n") }), 2, "line 1");
+	expectOneLineError(runMoodcam({ "--expression", "smug" }), 2, "--expression 'smug': unknown expression");
+	expectOneLineError(runMoodcam({ "--frames", "many" }), 2, "--frames 'many'");
+	expectOneLineError(runMoodcam({ "--size", "33x20" }), 2, "--size = 33x20");
+	expectOneLineError(runMoodcam({ "--bogus" }), 2, "unknown option '--bogus'");
+}
+
+TEST(MoodcamCli, UnreadableAndTruncatedInputs)
+{
+	TempDir dir;
+	expectOneLineError(runMoodcam({ "--input", dir / "none.mp4", "--output", "null" }), 3, "none.mp4': no such file");
+	expectOneLineError(runMoodcam({ "--input", writeFile(dir, "text.mp4", "not a video, just words"), "--output", "null" }), 3, "text.mp4");
+
+	ASSERT_TRUE(cv::imwrite(dir / "img.png", noiseImage(64, 64, 9)));
+	std::filesystem::resize_file(dir / "img.png", 500);
+	expectOneLineError(runMoodcam({ "--input", dir / "img.png", "--output", "null", "--frames", "3" }), 3, "cannot decode");
+
+	const ProcessResult made = runMoodcam({ "--input", "test-pattern", "--size", "320x240", "--frames", "60", "--output", dir / "clip.mp4" });
+	ASSERT_EQ(made.exitCode, 0) << made.err;
+	std::filesystem::resize_file(dir / "clip.mp4", std::filesystem::file_size(dir / "clip.mp4") / 2);
+	const ProcessResult r = runMoodcam({ "--input", dir / "clip.mp4", "--output", "null" });
+	// Either the container is unreadable (exit 3) or decoding stops early (exit 1): never a short "success".
+	EXPECT_TRUE(r.exitCode == 3 || r.exitCode == 1) << r.exitCode << " " << r.err;
+	expectOneLineError(r, r.exitCode, "clip.mp4");
+}
+
+TEST(MoodcamCli, UnwritableOutput)
+{
+	TempDir dir;
+	writeFile(dir, "plainfile", "x");
+	expectOneLineError(runMoodcam({ "--input", "test-pattern", "--frames", "2", "--output", dir / "plainfile/out.mp4" }), 4, "is not a folder");
+	expectOneLineError(runMoodcam({ "--input", "test-pattern", "--frames", "2", "--output", dir / "nodir/out.mp4" }), 4, "does not exist");
+	expectOneLineError(runMoodcam({ "--input", "test-pattern", "--frames", "2", "--output", dir / "out.webm" }), 4, "unknown kind of output");
+}
+
+TEST(MoodcamCli, StopsCleanlyOnSigintAndSigterm)
+{
+	for (int sig : { SIGTERM, SIGINT }) {
+		TempDir dir;
+		Child child({ binPath("moodcam"), "--input", "test-pattern", "--size", "320x240", "--output", dir / "out.mp4", "--stats" },
+			    dir / "out.txt", dir / "err.txt");
+		// Wait until frames flow (the output line is logged just before the loop starts).
+		for (int i = 0; i < 1000 && readFile(dir / "err.txt").find("output:") == std::string::npos; ++i)
+			std::this_thread::sleep_for(std::chrono::milliseconds(10));
+		std::this_thread::sleep_for(std::chrono::milliseconds(300));
+		const auto sent = std::chrono::steady_clock::now();
+		child.signal(sig);
+		ProcessResult r;
+		ASSERT_TRUE(child.wait(std::chrono::seconds(5), r)) << "still running 5 s after signal " << sig;
+		const auto stopMs = std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - sent).count();
+		EXPECT_LT(stopMs, 1000) << "signal " << sig;
+		EXPECT_EQ(r.exitCode, 0) << r.err;
+		EXPECT_NE(r.err.find("stopped by signal"), std::string::npos) << r.err;
+		// The video was finalised: it opens and holds the frames the stats say were written.
+		cv::VideoCapture cap(dir / "out.mp4");
+		ASSERT_TRUE(cap.isOpened());
+		const auto framesOut = r.out.find("\"frames_out\":");
+		ASSERT_NE(framesOut, std::string::npos) << r.out;
+		const long written = std::stol(r.out.substr(framesOut + 13));
+		EXPECT_GT(written, 0);
+		EXPECT_EQ(static_cast<long>(cap.get(cv::CAP_PROP_FRAME_COUNT)), written);
+	}
+}
+
+TEST(MoodcamCli, HelpAndVersion)
+{
+	const ProcessResult h = runMoodcam({ "--help" });
+	EXPECT_EQ(h.exitCode, 0);
+	EXPECT_NE(h.out.find("usage: moodcam"), std::string::npos);
+	const ProcessResult v = runMoodcam({ "--version" });
+	EXPECT_EQ(v.exitCode, 0);
+	EXPECT_EQ(v.out.rfind("moodcam ", 0), 0u);
+}

@@ -1,0 +1,45 @@
+// The factory picks the back end from the shape of the input and output strings.
+#include "firmware/platform_factory.hpp"
+
+#include "platform/api/clock.hpp"
+#include "tests/support/temp_dir.hpp"
+
+#include <gtest/gtest.h>
+
+using namespace moodcam;
+
+TEST(PlatformFactory, ChoosesSinksByName)
+{
+	moodcam::test::TempDir dir;
+	OutputConfig out;
+	out.sink = "null";
+	auto null = makeSink(out);
+	ASSERT_TRUE(null.isOk());
+	EXPECT_EQ(null.value()->description(), "null sink");
+	out.sink = dir / "v.mp4";
+	EXPECT_NE(makeSink(out).value()->description().find("video"), std::string::npos);
+	out.sink = dir.path();
+	EXPECT_NE(makeSink(out).value()->description().find("PNG sequence"), std::string::npos);
+	out.sink = dir / "f_%04d.png";
+	EXPECT_NE(makeSink(out).value()->description().find("f_%04d.png"), std::string::npos);
+	out.sink = dir / "out.xyz";
+	EXPECT_NE(makeSink(out).status().message().find("unknown kind of output"), std::string::npos);
+}
+
+TEST(PlatformFactory, TestPatternSourceUsesTheConfiguredSize)
+{
+	SteadyClock clock;
+	InputConfig in;
+	in.source = "test-pattern";
+	in.width = 320;
+	in.height = 240;
+	in.frames = 5;
+	auto src = makeSource(in, clock);
+	ASSERT_TRUE(src.isOk());
+	ASSERT_TRUE(src.value()->open().isOk());
+	EXPECT_EQ(src.value()->info().width, 320);
+	EXPECT_EQ(src.value()->info().frameCount, 5);
+	EXPECT_FALSE(src.value()->info().live);
+	in.source = "camera:0";
+	EXPECT_EQ(makeSource(in, clock).status().code(), StatusCode::Unavailable);
+}
