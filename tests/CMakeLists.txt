@@ -1,10 +1,12 @@
-# Tests mirror the tree. Every test has a timeout; LABELS qemu marks those safe under qemu-aarch64.
+# Tests mirror the tree. Every test has a timeout. LABEL qemu marks those safe under qemu-aarch64
+# (compute and logic); LABEL host those that need this machine (EGL, libcamera). One label each:
+# gtest_discover_tests cannot pass list-valued properties.
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# moodcam_test(NAME SOURCES ... LIBS ... [LABELS ...] [ENV ...])
+# moodcam_test(NAME SOURCES ... LIBS ... LABEL qemu|host [ENV VAR=VALUE] [TIMEOUT s])
 function(moodcam_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS;ENV" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT;LABEL;ENV" "SOURCES;LIBS" ${ARGN})
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 120)
   endif()
@@ -17,13 +19,14 @@ function(moodcam_test name)
   gtest_discover_tests(${name}
     DISCOVERY_MODE PRE_TEST
     DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}" SKIP_RETURN_CODE 77 ENVIRONMENT "${ARG_ENV}")
+    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS ${ARG_LABEL} SKIP_RETURN_CODE 77 ENVIRONMENT "${ARG_ENV}")
 endfunction()
 
-# A wrapper for running our own binaries from a test: under cross builds, the emulator.
-set(MOODCAM_EXEC_WRAPPER "")
-if(CMAKE_CROSSCOMPILING_EMULATOR)
-  list(GET CMAKE_CROSSCOMPILING_EMULATOR 0 MOODCAM_EXEC_WRAPPER)
+# Tests that start our own binaries go through the emulator in cross builds.
+# (The child inherits MOODCAM_SYSROOT from the emulated test, which the emulator entry sets.)
+set(MOODCAM_CHILD_ENV "")
+if(CMAKE_CROSSCOMPILING)
+  set(MOODCAM_CHILD_ENV "MOODCAM_EXEC_WRAPPER=${PROJECT_SOURCE_DIR}/toolchains/qemu-aarch64.sh")
 endif()
 
 add_library(moodcam_test_support STATIC support/run_process.cpp support/temp_dir.cpp)
@@ -34,42 +37,42 @@ moodcam_test(core_base_test
   SOURCES core/base/color_convert_test.cpp core/base/fixed_vector_test.cpp core/base/frame_pool_test.cpp
           core/base/image_test.cpp core/base/status_test.cpp core/base/expression_test.cpp
   LIBS moodcam_core ${OpenCV_LIBS}
-  LABELS "core;qemu")
+  LABEL qemu)
 target_include_directories(core_base_test PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 moodcam_test(core_pipeline_test
   SOURCES core/pipeline/duration_series_test.cpp core/pipeline/pipeline_test.cpp
   LIBS moodcam_core moodcam_platform_fake
-  LABELS "core;qemu")
+  LABEL qemu)
 
 moodcam_test(platform_fake_test
   SOURCES platform/fake/fake_camera_test.cpp platform/fake/recording_sink_test.cpp
   LIBS moodcam_platform_fake
-  LABELS "platform;qemu")
+  LABEL qemu)
 
 moodcam_test(platform_file_test
   SOURCES platform/file/file_io_test.cpp
   LIBS moodcam_platform_file moodcam_test_support ${OpenCV_LIBS}
-  LABELS "platform;qemu")
+  LABEL qemu)
 target_include_directories(platform_file_test PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 moodcam_test(firmware_test
   SOURCES firmware/config_test.cpp firmware/options_test.cpp firmware/frame_loop_test.cpp
           firmware/platform_factory_test.cpp firmware/stats_report_test.cpp
   LIBS moodcam_firmware moodcam_test_support PkgConfig::TOMLPP
-  LABELS "firmware;qemu")
+  LABEL qemu)
 
 # Counts every operator new in the process; its own binary so nothing else is counted.
 moodcam_test(frame_loop_alloc_test
   SOURCES firmware/frame_loop_alloc_test.cpp
   LIBS moodcam_firmware
-  LABELS "firmware;qemu")
+  LABEL qemu)
 
 moodcam_test(moodcam_cli_test
   SOURCES firmware/moodcam_cli_test.cpp
   LIBS moodcam_test_support ${OpenCV_LIBS}
-  LABELS "firmware;cli;qemu"
+  LABEL qemu
   TIMEOUT 300
-  ENV "MOODCAM_EXEC_WRAPPER=${MOODCAM_EXEC_WRAPPER}")
+  ENV "${MOODCAM_CHILD_ENV}")
 target_include_directories(moodcam_cli_test PRIVATE ${OpenCV_INCLUDE_DIRS})
 add_dependencies(moodcam_cli_test moodcam)
