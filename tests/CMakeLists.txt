@@ -76,3 +76,10 @@ moodcam_test(moodcam_cli_test
   ENV "${MOODCAM_CHILD_ENV}")
 target_include_directories(moodcam_cli_test PRIVATE ${OpenCV_INCLUDE_DIRS})
 add_dependencies(moodcam_cli_test moodcam)
+
+# Shipped systemd units parse cleanly (host tool, not an emulated binary).
+if(NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME systemd.verify_units
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/systemd/verify_units.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:moodcam>)
+  set_tests_properties(systemd.verify_units PROPERTIES TIMEOUT 60 LABELS host SKIP_RETURN_CODE 77)
+endif()

@@ -31,7 +31,6 @@ void convert(benchmark::State &state, PixelFormat from, PixelFormat to)
 		benchmark::ClobberMemory();
 	}
 	state.SetItemsProcessed(state.iterations());
-	state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(w) * h); // pixels/s shown as B/s
 	state.counters["Mpix/s"] = benchmark::Counter(static_cast<double>(w) * h * static_cast<double>(state.iterations()) / 1e6,
 						      benchmark::Counter::kIsRate);
 }
