@@ -21,7 +21,7 @@ namespace {
 constexpr const char *kDefaultConfig = "/etc/moodcam/moodcam.toml";
 constexpr const char *kVersion = "0.1.0";
 
-std::atomic<FrameLoop *> gLoop{ nullptr };
+std::atomic<FrameLoop *> gLoop { nullptr };
 
 void onStopSignal(int)
 {
@@ -57,7 +57,7 @@ Result<Config> loadConfig(const Options &options)
 		return loadConfigFile(*options.configPath);
 	if (std::filesystem::exists(kDefaultConfig, ec))
 		return loadConfigFile(kDefaultConfig);
-	return Config{};
+	return Config {};
 }
 
 Status applyOverrides(const Options &o, Config &cfg)

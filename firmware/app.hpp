@@ -10,9 +10,9 @@ namespace moodcam {
 enum ExitCode : int {
 	kExitOk = 0,
 	kExitRuntime = 1, // the input or output failed while running
-	kExitUsage = 2,   // bad flags or config
-	kExitInput = 3,   // the input could not be opened
-	kExitOutput = 4,  // the output could not be opened or finalised
+	kExitUsage = 2, // bad flags or config
+	kExitInput = 3, // the input could not be opened
+	kExitOutput = 4, // the output could not be opened or finalised
 };
 
 // Runs the firmware with argv (without argv[0]); returns the exit code.

@@ -27,27 +27,23 @@ const char *logLevelName(LogLevel level) noexcept
 	return "unknown";
 }
 
-bool operator==(const ButtonAction &a, const ButtonAction &b)
-{
-	return a.line == b.line && a.action == b.action;
-}
+bool operator==(const ButtonAction &a, const ButtonAction &b) { return a.line == b.line && a.action == b.action; }
 
 bool operator==(const Config &a, const Config &b)
 {
 	const auto &ai = a.input, &bi = b.input;
 	const auto &ab = a.budgets, &bb = b.budgets;
-	return ai.source == bi.source && ai.width == bi.width && ai.height == bi.height && ai.fps == bi.fps &&
-	       ai.frames == bi.frames && ai.realtime == bi.realtime && a.output.sink == b.output.sink &&
-	       a.output.codec == b.output.codec && a.effect.expression == b.effect.expression &&
-	       a.effect.intensity == b.effect.intensity && a.effect.transitionMs == b.effect.transitionMs &&
-	       a.buttons.chip == b.buttons.chip && a.buttons.debounceMs == b.buttons.debounceMs &&
-	       a.buttons.longPressMs == b.buttons.longPressMs && a.buttons.ledLine == b.buttons.ledLine &&
-	       a.buttons.map == b.buttons.map && a.models.landmarks == b.models.landmarks &&
+	return ai.source == bi.source && ai.width == bi.width && ai.height == bi.height && ai.fps == bi.fps && ai.frames == bi.frames &&
+	       ai.realtime == bi.realtime && a.output.sink == b.output.sink && a.output.codec == b.output.codec &&
+	       a.effect.expression == b.effect.expression && a.effect.intensity == b.effect.intensity &&
+	       a.effect.transitionMs == b.effect.transitionMs && a.buttons.chip == b.buttons.chip &&
+	       a.buttons.debounceMs == b.buttons.debounceMs && a.buttons.longPressMs == b.buttons.longPressMs &&
+	       a.buttons.ledLine == b.buttons.ledLine && a.buttons.map == b.buttons.map && a.models.landmarks == b.models.landmarks &&
 	       a.models.faceModel == b.models.faceModel && a.models.expressionMaps == b.models.expressionMaps &&
-	       a.models.detector == b.models.detector && a.log.level == b.log.level &&
-	       a.log.healthIntervalS == b.log.healthIntervalS && a.log.minFps == b.log.minFps && ab.frameMs == bb.frameMs &&
-	       ab.detectMs == bb.detectMs && ab.landmarksMs == bb.landmarksMs && ab.fitMs == bb.fitMs && ab.mlpUs == bb.mlpUs &&
-	       ab.qpUs == bb.qpUs && ab.compositeMs == bb.compositeMs && a.pipeline.queueDepth == b.pipeline.queueDepth;
+	       a.models.detector == b.models.detector && a.log.level == b.log.level && a.log.healthIntervalS == b.log.healthIntervalS &&
+	       a.log.minFps == b.log.minFps && ab.frameMs == bb.frameMs && ab.detectMs == bb.detectMs && ab.landmarksMs == bb.landmarksMs &&
+	       ab.fitMs == bb.fitMs && ab.mlpUs == bb.mlpUs && ab.qpUs == bb.qpUs && ab.compositeMs == bb.compositeMs &&
+	       a.pipeline.queueDepth == b.pipeline.queueDepth;
 }
 
 namespace {
@@ -182,8 +178,7 @@ public:
 	}
 
 	// A string that must be one of a fixed set; parse returns false for others.
-	template<typename T, typename Parse>
-	void choice(const char *key, T &out, Parse parse, const char *allowed)
+	template <typename T, typename Parse> void choice(const char *key, T &out, Parse parse, const char *allowed)
 	{
 		std::string s;
 		const toml::node *n = get(key);
@@ -242,10 +237,7 @@ private:
 	Status status_;
 };
 
-bool parseExpressionString(const std::string &s, Expression &out)
-{
-	return parseExpression(s.c_str(), out);
-}
+bool parseExpressionString(const std::string &s, Expression &out) { return parseExpression(s.c_str(), out); }
 
 bool parseLogLevel(const std::string &s, LogLevel &out)
 {
@@ -293,8 +285,8 @@ void readButtonMap(Checker &c, ButtonsConfig &buttons)
 				if (!v)
 					return c.fail(at + ".action: expected a string, got " + typeName(value) + " " + render(value));
 				if (!validButtonAction(v->get()))
-					return c.fail(at + ".action = \"" + v->get() + "\": unknown action, must be next, passthrough or one of " +
-						      expressionNameList());
+					return c.fail(at + ".action = \"" + v->get() +
+						      "\": unknown action, must be next, passthrough or one of " + expressionNameList());
 				b.action = v->get();
 			} else {
 				return c.fail("unknown key '" + at + "." + k + "'");

@@ -17,7 +17,7 @@ struct InputConfig {
 	int height = 720;
 	double fps = 30.0;
 	std::int64_t frames = 0; // 0: all (a still image: endless)
-	bool realtime = false;   // pace a file at fps and drop when behind, as a camera would
+	bool realtime = false; // pace a file at fps and drop when behind, as a camera would
 };
 
 struct OutputConfig {
@@ -28,8 +28,8 @@ struct OutputConfig {
 
 struct EffectConfig {
 	Expression expression = Expression::Neutral;
-	double intensity = 1.0;   // 0: source expression, 1: full target
-	int transitionMs = 300;   // cross-fade when the target or the effect changes
+	double intensity = 1.0; // 0: source expression, 1: full target
+	int transitionMs = 300; // cross-fade when the target or the effect changes
 };
 
 struct ButtonAction {

@@ -12,8 +12,7 @@ constexpr auto kPollTimeout = std::chrono::milliseconds(20); // how soon a threa
 
 FrameLoop::FrameLoop(CameraSource &source, Pipeline &pipeline, VideoSink &sink, Clock &clock)
 	: source_(source), pipeline_(pipeline), sink_(sink), clock_(clock)
-{
-}
+{}
 
 Status FrameLoop::configure(const FrameLoopSettings &settings)
 {
@@ -112,7 +111,8 @@ void FrameLoop::sinkThread() noexcept
 			counters_.framesOut.fetch_add(1, std::memory_order_relaxed);
 			counters_.lastOutputNs.store(end, std::memory_order_relaxed);
 			latencies_.add(end - lease->captureNs);
-			const std::int64_t age = newestSequence_.load(std::memory_order_relaxed) - static_cast<std::int64_t>(lease->sequence);
+			const std::int64_t age =
+				newestSequence_.load(std::memory_order_relaxed) - static_cast<std::int64_t>(lease->sequence);
 			if (age > counters_.maxAgeFrames.load(std::memory_order_relaxed))
 				counters_.maxAgeFrames.store(age, std::memory_order_relaxed);
 		}
@@ -139,7 +139,7 @@ Status FrameLoop::run()
 			break;
 		if (r == FrameQueue::PopResult::Timeout)
 			continue;
-		ctx = FrameContext{};
+		ctx = FrameContext {};
 		ctx.frame = &lease.frame();
 		pipeline_.process(ctx, clock_);
 		if (settings_.dropWhenBehind)

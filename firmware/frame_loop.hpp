@@ -16,8 +16,8 @@
 namespace moodcam {
 
 struct FrameLoopSettings {
-	int queueDepth = 2;          // frames waiting between two threads, each side
-	std::int64_t maxFrames = 0;  // stop after this many captured frames (0: until the source ends)
+	int queueDepth = 2; // frames waiting between two threads, each side
+	std::int64_t maxFrames = 0; // stop after this many captured frames (0: until the source ends)
 	PixelFormat format = PixelFormat::Bgr888;
 	// Live sources drop the oldest waiting frame when a stage falls behind, so latency stays
 	// bounded. Non-live sources (files) wait instead, and nothing is lost.
@@ -28,15 +28,15 @@ struct FrameLoopSettings {
 
 // Counters written by the loop's threads; read them after run() (or as relaxed snapshots).
 struct LoopCounters {
-	std::atomic<std::int64_t> framesIn{ 0 };     // delivered by the source
-	std::atomic<std::int64_t> framesOut{ 0 };    // accepted by the sink
-	std::atomic<std::int64_t> dropped{ 0 };      // captured but never written
-	std::atomic<std::int64_t> sourceErrors{ 0 };
-	std::atomic<std::int64_t> sourceTimeouts{ 0 };
-	std::atomic<std::int64_t> sinkErrors{ 0 };
-	std::atomic<std::int64_t> maxAgeFrames{ 0 }; // newest captured sequence minus the written one, worst case
-	std::atomic<std::int64_t> firstCaptureNs{ 0 };
-	std::atomic<std::int64_t> lastOutputNs{ 0 };
+	std::atomic<std::int64_t> framesIn { 0 }; // delivered by the source
+	std::atomic<std::int64_t> framesOut { 0 }; // accepted by the sink
+	std::atomic<std::int64_t> dropped { 0 }; // captured but never written
+	std::atomic<std::int64_t> sourceErrors { 0 };
+	std::atomic<std::int64_t> sourceTimeouts { 0 };
+	std::atomic<std::int64_t> sinkErrors { 0 };
+	std::atomic<std::int64_t> maxAgeFrames { 0 }; // newest captured sequence minus the written one, worst case
+	std::atomic<std::int64_t> firstCaptureNs { 0 };
+	std::atomic<std::int64_t> lastOutputNs { 0 };
 };
 
 class FrameLoop
@@ -76,9 +76,9 @@ private:
 	FramePool pool_;
 	FrameQueue *inQueue_ = nullptr;
 	FrameQueue *outQueue_ = nullptr;
-	std::atomic<bool> stop_{ false };
-	std::atomic<bool> failed_{ false };
-	std::atomic<std::int64_t> newestSequence_{ -1 };
+	std::atomic<bool> stop_ { false };
+	std::atomic<bool> failed_ { false };
+	std::atomic<std::int64_t> newestSequence_ { -1 };
 	ErrorText failure_;
 	LoopCounters counters_;
 	DurationSeries captureTimes_, outputTimes_, latencies_;

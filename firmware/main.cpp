@@ -4,7 +4,4 @@
 #include <string>
 #include <vector>
 
-int main(int argc, char **argv)
-{
-	return moodcam::runApp(std::vector<std::string>(argv + 1, argv + argc));
-}
+int main(int argc, char **argv) { return moodcam::runApp(std::vector<std::string>(argv + 1, argv + argc)); }

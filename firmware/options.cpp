@@ -77,8 +77,8 @@ Result<Options> parseOptions(const std::vector<std::string> &args)
 			MOODCAM_TRY(takeValue());
 			const auto x = value.find('x');
 			std::int64_t w = 0, h = 0;
-			if (x == std::string::npos || !parseInt(value.substr(0, x), w) || !parseInt(value.substr(x + 1), h) ||
-			    w < 0 || h < 0 || w > 4096 || h > 4096)
+			if (x == std::string::npos || !parseInt(value.substr(0, x), w) || !parseInt(value.substr(x + 1), h) || w < 0 ||
+			    h < 0 || w > 4096 || h > 4096)
 				return invalidArgument("--size '" + value + "': expected WxH such as 1280x720 (0x0: the input's size)");
 			o.size = std::make_pair(static_cast<int>(w), static_cast<int>(h));
 		} else {

@@ -11,10 +11,7 @@ namespace moodcam {
 class PacedSource final : public CameraSource
 {
 public:
-	PacedSource(std::unique_ptr<CameraSource> inner, double fps, Clock &clock)
-		: inner_(std::move(inner)), fps_(fps), clock_(clock)
-	{
-	}
+	PacedSource(std::unique_ptr<CameraSource> inner, double fps, Clock &clock) : inner_(std::move(inner)), fps_(fps), clock_(clock) {}
 
 	Status open() override
 	{

@@ -16,10 +16,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-bool startsWith(const std::string &s, const char *prefix)
-{
-	return s.rfind(prefix, 0) == 0;
-}
+bool startsWith(const std::string &s, const char *prefix) { return s.rfind(prefix, 0) == 0; }
 
 std::string lowerExtension(const std::string &path)
 {
@@ -79,7 +76,8 @@ Result<std::unique_ptr<VideoSink>> makeSink(const OutputConfig &output)
 		return makePngSequenceSink(sink);
 	if (ext == ".mp4" || ext == ".avi" || ext == ".mkv" || ext == ".mov")
 		return makeVideoFileSink(sink, output.codec);
-	return invalidArgument("output '" + sink + "': unknown kind of output; use null, a video file (.mp4, .avi, .mkv, .mov), a folder/ or frames/%06d.png");
+	return invalidArgument("output '" + sink +
+			       "': unknown kind of output; use null, a video file (.mp4, .avi, .mkv, .mov), a folder/ or frames/%06d.png");
 }
 
 } // namespace moodcam

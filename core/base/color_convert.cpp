@@ -7,10 +7,7 @@ namespace moodcam {
 
 namespace {
 
-inline std::uint8_t clamp8(int v) noexcept
-{
-	return static_cast<std::uint8_t>(v < 0 ? 0 : (v > 255 ? 255 : v));
-}
+inline std::uint8_t clamp8(int v) noexcept { return static_cast<std::uint8_t>(v < 0 ? 0 : (v > 255 ? 255 : v)); }
 
 inline std::uint8_t lumaOf(int r, int g, int b) noexcept
 {
@@ -20,10 +17,7 @@ inline std::uint8_t cbOf(int r, int g, int b) noexcept
 {
 	return static_cast<std::uint8_t>(((-38 * r - 74 * g + 112 * b + 128) >> 8) + 128);
 }
-inline std::uint8_t crOf(int r, int g, int b) noexcept
-{
-	return static_cast<std::uint8_t>(((112 * r - 94 * g - 18 * b + 128) >> 8) + 128);
-}
+inline std::uint8_t crOf(int r, int g, int b) noexcept { return static_cast<std::uint8_t>(((112 * r - 94 * g - 18 * b + 128) >> 8) + 128); }
 
 // Writes one pixel in R,G,B order at offsets (ri, 1, bi).
 inline void yuvToRgb(int y, int cb, int cr, std::uint8_t *px, int ri, int bi) noexcept
@@ -36,14 +30,8 @@ inline void yuvToRgb(int y, int cb, int cr, std::uint8_t *px, int ri, int bi) no
 	px[bi] = clamp8((c + 516 * d + 128) >> 8);
 }
 
-bool isRgbLike(PixelFormat f) noexcept
-{
-	return f == PixelFormat::Rgb888 || f == PixelFormat::Bgr888;
-}
-int redIndex(PixelFormat f) noexcept
-{
-	return f == PixelFormat::Rgb888 ? 0 : 2;
-}
+bool isRgbLike(PixelFormat f) noexcept { return f == PixelFormat::Rgb888 || f == PixelFormat::Bgr888; }
+int redIndex(PixelFormat f) noexcept { return f == PixelFormat::Rgb888 ? 0 : 2; }
 
 void swapRgb(const ImageView &src, const ImageView &dst) noexcept
 {

@@ -26,9 +26,6 @@ bool parseExpression(const char *name, Expression &out) noexcept
 	return false;
 }
 
-const char *expressionNameList() noexcept
-{
-	return "neutral, happy, sad, angry, surprised, disgusted, fearful";
-}
+const char *expressionNameList() noexcept { return "neutral, happy, sad, angry, surprised, disgusted, fearful"; }
 
 } // namespace moodcam

@@ -11,8 +11,7 @@
 namespace moodcam {
 
 // A vector whose capacity N is a compile-time constant. push beyond N is refused, not grown.
-template<typename T, std::size_t N>
-class FixedVector
+template <typename T, std::size_t N> class FixedVector
 {
 public:
 	FixedVector() = default;
@@ -38,8 +37,7 @@ public:
 	bool full() const noexcept { return size_ == N; }
 
 	// Returns false, and leaves the vector unchanged, when it is full.
-	template<typename... Args>
-	bool emplaceBack(Args &&...args)
+	template <typename... Args> bool emplaceBack(Args &&...args)
 	{
 		if (size_ == N)
 			return false;
@@ -87,8 +85,7 @@ private:
 };
 
 // A first-in first-out ring of capacity N with inline storage. Not thread-safe by itself.
-template<typename T, std::size_t N>
-class FixedRing
+template <typename T, std::size_t N> class FixedRing
 {
 	static_assert(std::is_default_constructible_v<T>, "FixedRing holds default-constructible values");
 
@@ -112,7 +109,7 @@ public:
 		if (size_ == 0)
 			return false;
 		out = std::move(items_[head_]);
-		items_[head_] = T{};
+		items_[head_] = T {};
 		head_ = (head_ + 1) % N;
 		--size_;
 		return true;
@@ -120,7 +117,7 @@ public:
 	const T &front() const noexcept { return items_[head_]; }
 
 private:
-	std::array<T, N> items_{};
+	std::array<T, N> items_ {};
 	std::size_t head_ = 0;
 	std::size_t size_ = 0;
 };

@@ -12,10 +12,7 @@ namespace {
 constexpr std::size_t kSlotAlign = 64; // cache line; keeps SIMD rows aligned
 }
 
-void FramePool::AlignedDelete::operator()(std::uint8_t *p) const noexcept
-{
-	::operator delete[](p, std::align_val_t(kSlotAlign));
-}
+void FramePool::AlignedDelete::operator()(std::uint8_t *p) const noexcept { ::operator delete[](p, std::align_val_t(kSlotAlign)); }
 
 FrameLease &FrameLease::operator=(FrameLease &&other) noexcept
 {
@@ -49,13 +46,14 @@ Status FramePool::configure(PixelFormat format, int width, int height, int count
 	if (count < 1 || count > kMaxFrames)
 		return invalidArgument("frame pool size " + std::to_string(count) + " is outside 1.." + std::to_string(kMaxFrames));
 	if (!sizeValidFor(format, width, height))
-		return invalidArgument("frame size " + std::to_string(width) + "x" + std::to_string(height) +
-				       " is not valid for " + pixelFormatName(format));
+		return invalidArgument("frame size " + std::to_string(width) + "x" + std::to_string(height) + " is not valid for " +
+				       pixelFormatName(format));
 	const std::size_t bytes = imageBytes(format, width, height);
 	const std::size_t slotBytes = (bytes + kSlotAlign - 1) / kSlotAlign * kSlotAlign;
-	storage_.reset(static_cast<std::uint8_t *>(::operator new[](slotBytes * static_cast<std::size_t>(count), std::align_val_t(kSlotAlign))));
+	storage_.reset(
+		static_cast<std::uint8_t *>(::operator new[](slotBytes *static_cast<std::size_t>(count), std::align_val_t(kSlotAlign))));
 	for (int i = 0; i < count; ++i)
-		frames_[i] = Frame{ packedView(storage_.get() + slotBytes * static_cast<std::size_t>(i), format, width, height), 0, 0 };
+		frames_[i] = Frame { packedView(storage_.get() + slotBytes * static_cast<std::size_t>(i), format, width, height), 0, 0 };
 	count_ = count;
 	format_ = format;
 	width_ = width;
@@ -66,27 +64,21 @@ Status FramePool::configure(PixelFormat format, int width, int height, int count
 
 FrameLease FramePool::acquire() noexcept
 {
-	const std::uint64_t all = count_ == 64 ? ~std::uint64_t{ 0 } : ((std::uint64_t{ 1 } << count_) - 1);
+	const std::uint64_t all = count_ == 64 ? ~std::uint64_t { 0 } : ((std::uint64_t { 1 } << count_) - 1);
 	std::uint64_t busy = busy_.load(std::memory_order_relaxed);
 	for (;;) {
 		const std::uint64_t free = ~busy & all;
 		if (free == 0)
 			return {};
 		const int index = std::countr_zero(free);
-		const std::uint64_t bit = std::uint64_t{ 1 } << index;
+		const std::uint64_t bit = std::uint64_t { 1 } << index;
 		if (busy_.compare_exchange_weak(busy, busy | bit, std::memory_order_acquire, std::memory_order_relaxed))
 			return FrameLease(this, index);
 	}
 }
 
-int FramePool::available() const noexcept
-{
-	return count_ - std::popcount(busy_.load(std::memory_order_relaxed));
-}
+int FramePool::available() const noexcept { return count_ - std::popcount(busy_.load(std::memory_order_relaxed)); }
 
-void FramePool::release(int index) noexcept
-{
-	busy_.fetch_and(~(std::uint64_t{ 1 } << index), std::memory_order_release);
-}
+void FramePool::release(int index) noexcept { busy_.fetch_and(~(std::uint64_t { 1 } << index), std::memory_order_release); }
 
 } // namespace moodcam

@@ -13,8 +13,8 @@ namespace moodcam {
 // One frame: pixels in a pool slot plus what the loop knows about them.
 struct Frame {
 	ImageView image;
-	std::uint64_t sequence = 0;    // capture order, from 0
-	std::int64_t captureNs = 0;    // clock time when the source delivered it
+	std::uint64_t sequence = 0; // capture order, from 0
+	std::int64_t captureNs = 0; // clock time when the source delivered it
 };
 
 class FramePool;
@@ -77,7 +77,7 @@ private:
 	};
 	std::unique_ptr<std::uint8_t, AlignedDelete> storage_;
 	Frame frames_[kMaxFrames];
-	std::atomic<std::uint64_t> busy_{ 0 }; // bit i set: slot i leased
+	std::atomic<std::uint64_t> busy_ { 0 }; // bit i set: slot i leased
 	int count_ = 0;
 	PixelFormat format_ = PixelFormat::Bgr888;
 	int width_ = 0;

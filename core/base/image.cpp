@@ -39,10 +39,7 @@ bool parsePixelFormat(const char *name, PixelFormat &out) noexcept
 	return false;
 }
 
-int planeCount(PixelFormat format) noexcept
-{
-	return format == PixelFormat::Nv12 ? 2 : 1;
-}
+int planeCount(PixelFormat format) noexcept { return format == PixelFormat::Nv12 ? 2 : 1; }
 
 std::size_t minStrideBytes(PixelFormat format, int width, int plane) noexcept
 {

@@ -9,8 +9,8 @@ namespace moodcam {
 enum class PixelFormat : std::uint8_t {
 	Rgb888, // packed R, G, B bytes
 	Bgr888, // packed B, G, R bytes (OpenCV's order)
-	Yuyv,   // packed 4:2:2, Y0 U Y1 V per two pixels
-	Nv12,   // planar 4:2:0: Y plane, then interleaved U V plane at half height
+	Yuyv, // packed 4:2:2, Y0 U Y1 V per two pixels
+	Nv12, // planar 4:2:0: Y plane, then interleaved U V plane at half height
 };
 
 const char *pixelFormatName(PixelFormat format) noexcept;

@@ -10,10 +10,10 @@ namespace moodcam {
 enum class StatusCode {
 	Ok,
 	InvalidArgument, // bad input: config value, file contents, frame shape
-	NotFound,        // a file, device or key that is not there
-	IoError,         // read/write failed
-	Unavailable,     // a device or stream that is gone for now
-	Internal,        // a programmer bug surfaced as a value
+	NotFound, // a file, device or key that is not there
+	IoError, // read/write failed
+	Unavailable, // a device or stream that is gone for now
+	Internal, // a programmer bug surfaced as a value
 };
 
 const char *statusCodeName(StatusCode code) noexcept;
@@ -24,10 +24,7 @@ class [[nodiscard]] Status
 {
 public:
 	Status() = default;
-	Status(StatusCode code, std::string message)
-		: code_(code), message_(std::move(message))
-	{
-	}
+	Status(StatusCode code, std::string message) : code_(code), message_(std::move(message)) {}
 
 	static Status ok() { return {}; }
 
@@ -56,8 +53,7 @@ inline Status unavailable(std::string message) { return { StatusCode::Unavailabl
 inline Status internalError(std::string message) { return { StatusCode::Internal, std::move(message) }; }
 
 // A value or the Status that explains why there is none.
-template<typename T>
-class [[nodiscard]] Result
+template <typename T> class [[nodiscard]] Result
 {
 public:
 	Result(T value) : value_(std::move(value)) {}
@@ -82,9 +78,9 @@ private:
 } // namespace moodcam
 
 // Return early from a function that returns Status or Result<T>.
-#define MOODCAM_TRY(expr)                         \
-	do {                                      \
-		::moodcam::Status status__ = (expr); \
-		if (!status__.isOk())             \
-			return status__;          \
+#define MOODCAM_TRY(expr)                                                                                                                  \
+	do {                                                                                                                               \
+		::moodcam::Status status__ = (expr);                                                                                       \
+		if (!status__.isOk())                                                                                                      \
+			return status__;                                                                                                   \
 	} while (0)

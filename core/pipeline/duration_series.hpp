@@ -9,7 +9,7 @@ namespace moodcam {
 
 struct DurationSummary {
 	std::uint64_t count = 0; // all samples ever added
-	double medianMs = 0.0;   // over the window
+	double medianMs = 0.0; // over the window
 	double p99Ms = 0.0;
 	double maxMs = 0.0;
 };
@@ -34,7 +34,7 @@ public:
 	DurationSummary summarize() const;
 
 private:
-	std::array<std::int64_t, kWindow> samples_{};
+	std::array<std::int64_t, kWindow> samples_ {};
 	std::uint64_t count_ = 0;
 };
 

@@ -11,21 +11,21 @@
 namespace moodcam {
 
 struct SourceInfo {
-	int width = 0;  // of the frames read() delivers
+	int width = 0; // of the frames read() delivers
 	int height = 0;
 	double fps = 0.0;
 	// A live source produces frames whether or not we keep up (a camera); the loop then drops
 	// rather than queue. A non-live source (a file) waits for us, and nothing is dropped.
 	bool live = false;
 	std::int64_t frameCount = -1; // -1: unknown or endless
-	std::string description;      // "video 'demo.mp4' 1280x720 @30 fps, 150 frames"
+	std::string description; // "video 'demo.mp4' 1280x720 @30 fps, 150 frames"
 };
 
 enum class ReadResult {
-	Frame,   // dst holds a new frame
-	End,     // no more frames (end of file, frame limit)
+	Frame, // dst holds a new frame
+	End, // no more frames (end of file, frame limit)
 	Timeout, // a live source had nothing in time; try again
-	Error,   // see lastError(); the loop decides whether to go on
+	Error, // see lastError(); the loop decides whether to go on
 };
 
 class CameraSource

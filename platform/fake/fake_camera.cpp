@@ -7,10 +7,7 @@
 
 namespace moodcam {
 
-FakeCamera::FakeCamera(FakeCameraScript script, Clock *clock)
-	: script_(std::move(script)), clock_(clock)
-{
-}
+FakeCamera::FakeCamera(FakeCameraScript script, Clock *clock) : script_(std::move(script)), clock_(clock) {}
 
 Status FakeCamera::open()
 {
@@ -26,7 +23,8 @@ Status FakeCamera::open()
 	info_.fps = script_.fps;
 	info_.live = script_.live;
 	info_.frameCount = script_.frames;
-	info_.description = "test pattern " + std::to_string(script_.width) + "x" + std::to_string(script_.height) + (script_.live ? " live" : "");
+	info_.description =
+		"test pattern " + std::to_string(script_.width) + "x" + std::to_string(script_.height) + (script_.live ? " live" : "");
 	scratch_.assign(imageBytes(PixelFormat::Bgr888, script_.width, script_.height), 0);
 	nextDueNs_ = clock_ ? clock_->nowNs() : 0;
 	return Status::ok();

@@ -14,12 +14,12 @@ struct FakeCameraScript {
 	int width = 320;
 	int height = 240;
 	double fps = 30.0;
-	bool live = true;          // paces itself with the clock, like a sensor
-	std::int64_t frames = -1;  // -1: endless
-	bool failOpen = false;     // open() reports the camera as unplugged
+	bool live = true; // paces itself with the clock, like a sensor
+	std::int64_t frames = -1; // -1: endless
+	bool failOpen = false; // open() reports the camera as unplugged
 	struct Fault {
 		std::int64_t atRead; // 0-based read() call
-		ReadResult result;   // Timeout or Error instead of a frame
+		ReadResult result; // Timeout or Error instead of a frame
 	};
 	std::vector<Fault> faults;
 };
@@ -50,10 +50,10 @@ private:
 	SourceInfo info_;
 	ErrorText error_;
 	std::int64_t reads_ = 0;
-	std::atomic<std::int64_t> delivered_{ 0 };
+	std::atomic<std::int64_t> delivered_ { 0 };
 	std::int64_t nextDueNs_ = 0;
 	std::int64_t lastTimestampNs_ = -1;
-	std::atomic<bool> interrupted_{ false };
+	std::atomic<bool> interrupted_ { false };
 	std::vector<std::uint8_t> scratch_; // BGR pattern when dst is another format
 };
 

@@ -10,7 +10,7 @@
 namespace moodcam {
 
 struct RecordedFrame {
-	std::uint64_t stamp = 0;    // FakeCamera::stampOf() of the frame (BGR888 only)
+	std::uint64_t stamp = 0; // FakeCamera::stampOf() of the frame (BGR888 only)
 	std::uint64_t checksum = 0; // FNV-1a over the pixels
 };
 
@@ -18,10 +18,8 @@ class RecordingSink final : public VideoSink
 {
 public:
 	// Keeps at most capacity records (reserved at open(), so write() never allocates).
-	explicit RecordingSink(std::size_t capacity = 4096, std::int64_t failAtWrite = -1)
-		: capacity_(capacity), failAtWrite_(failAtWrite)
-	{
-	}
+	explicit RecordingSink(std::size_t capacity = 4096, std::int64_t failAtWrite = -1) : capacity_(capacity), failAtWrite_(failAtWrite)
+	{}
 
 	Status open(const SinkFormat &format) override;
 	bool write(const ImageView &frame) noexcept override;
@@ -43,7 +41,7 @@ private:
 	std::size_t capacity_;
 	std::int64_t failAtWrite_;
 	std::vector<RecordedFrame> frames_;
-	std::atomic<std::int64_t> writes_{ 0 };
+	std::atomic<std::int64_t> writes_ { 0 };
 	ErrorText error_;
 	bool closed_ = false;
 };

@@ -71,8 +71,10 @@ public:
 			return invalidArgument("output '" + path_ + "': codec '" + fourcc_ + "' must be four characters (e.g. mp4v)");
 		MOODCAM_TRY(checkWritableFolder("output", path_, fs::path(path_).parent_path()));
 		const int code = cv::VideoWriter::fourcc(fourcc_[0], fourcc_[1], fourcc_[2], fourcc_[3]);
-		if (!writer_.open(path_, cv::CAP_FFMPEG, code, format.fps, cv::Size(format.width, format.height), true) || !writer_.isOpened())
-			return ioError("output '" + path_ + "': cannot open a '" + fourcc_ + "' video writer (unknown container or codec?)");
+		if (!writer_.open(path_, cv::CAP_FFMPEG, code, format.fps, cv::Size(format.width, format.height), true) ||
+		    !writer_.isOpened())
+			return ioError("output '" + path_ + "': cannot open a '" + fourcc_ +
+				       "' video writer (unknown container or codec?)");
 		width_ = format.width;
 		height_ = format.height;
 		return Status::ok();
@@ -85,7 +87,8 @@ public:
 			return false;
 		}
 		if (frame.width != width_ || frame.height != height_) {
-			error_.set("output '%s': frame is %dx%d, the video is %dx%d", path_.c_str(), frame.width, frame.height, width_, height_);
+			error_.set("output '%s': frame is %dx%d, the video is %dx%d", path_.c_str(), frame.width, frame.height, width_,
+				   height_);
 			return false;
 		}
 		cv::Mat bgr;
@@ -107,7 +110,8 @@ public:
 		writer_.release();
 		std::error_code ec;
 		if (written_ > 0 && fs::file_size(path_, ec) == 0)
-			return ioError("output '" + path_ + "': video is empty after writing " + std::to_string(written_) + " frames (disk full?)");
+			return ioError("output '" + path_ + "': video is empty after writing " + std::to_string(written_) +
+				       " frames (disk full?)");
 		return Status::ok();
 	}
 	std::string description() const override { return "video '" + path_ + "' (" + fourcc_ + ")"; }
@@ -158,7 +162,8 @@ public:
 		// "out/" names a folder to fill: make it (one level, inside a folder that exists).
 		const fs::path folder = fs::path(pattern_).parent_path();
 		std::error_code ec;
-		if (createFolder_ && !fs::exists(folder, ec) && fs::is_directory(folder.parent_path().empty() ? "." : folder.parent_path(), ec))
+		if (createFolder_ && !fs::exists(folder, ec) &&
+		    fs::is_directory(folder.parent_path().empty() ? "." : folder.parent_path(), ec))
 			fs::create_directory(folder, ec);
 		MOODCAM_TRY(checkWritableFolder("output", pattern_, fs::path(pattern_).parent_path()));
 		return Status::ok();
@@ -205,9 +210,6 @@ std::unique_ptr<VideoSink> makeVideoFileSink(const std::string &path, const std:
 	return std::make_unique<VideoFileSink>(path, fourcc);
 }
 
-std::unique_ptr<VideoSink> makePngSequenceSink(const std::string &pattern)
-{
-	return std::make_unique<PngSequenceSink>(pattern);
-}
+std::unique_ptr<VideoSink> makePngSequenceSink(const std::string &pattern) { return std::make_unique<PngSequenceSink>(pattern); }
 
 } // namespace moodcam

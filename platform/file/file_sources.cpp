@@ -66,7 +66,8 @@ public:
 			src = &bgr_;
 		}
 		if (src->depth() != CV_8U) {
-			error.set("input '%s': %d-bit pixels are not supported, expected 8-bit", name.c_str(), src->depth() == CV_16U ? 16 : 32);
+			error.set("input '%s': %d-bit pixels are not supported, expected 8-bit", name.c_str(),
+				  src->depth() == CV_16U ? 16 : 32);
 			return false;
 		}
 		if (src->cols != dst.width || src->rows != dst.height) {
@@ -74,7 +75,8 @@ public:
 			src = &resized_;
 		}
 		if (!convertImage(viewOf(*src), dst)) {
-			error.set("input '%s': cannot convert %dx%d frame to %s", name.c_str(), src->cols, src->rows, pixelFormatName(dst.format));
+			error.set("input '%s': cannot convert %dx%d frame to %s", name.c_str(), src->cols, src->rows,
+				  pixelFormatName(dst.format));
 			return false;
 		}
 		return true;
@@ -90,10 +92,7 @@ void pickSize(const FileSourceOptions &options, int nativeW, int nativeH, Source
 	info.height = options.height > 0 ? options.height : nativeH;
 }
 
-std::string sizeText(int w, int h)
-{
-	return std::to_string(w) + "x" + std::to_string(h);
-}
+std::string sizeText(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
 
 class VideoFileSource final : public CameraSource
 {
@@ -118,8 +117,9 @@ public:
 			info_.frameCount = options_.frames;
 		pickSize(options_, frame_.cols, frame_.rows, info_);
 		info_.live = false;
-		info_.description = "video '" + path_ + "' " + sizeText(frame_.cols, frame_.rows) + " @" + std::to_string(static_cast<int>(std::lround(info_.fps))) +
-				    " fps" + (containerFrames_ > 0 ? ", " + std::to_string(containerFrames_) + " frames" : "");
+		info_.description = "video '" + path_ + "' " + sizeText(frame_.cols, frame_.rows) + " @" +
+				    std::to_string(static_cast<int>(std::lround(info_.fps))) + " fps" +
+				    (containerFrames_ > 0 ? ", " + std::to_string(containerFrames_) + " frames" : "");
 		return Status::ok();
 	}
 
@@ -135,8 +135,9 @@ public:
 				// A container that promised more frames than decode is a truncated file. One frame of
 				// slack: some containers round their count.
 				if (containerFrames_ > 0 && delivered_ + 1 < containerFrames_) {
-					error_.set("input '%s': truncated or corrupt: decoding stopped after %lld of %lld frames", path_.c_str(),
-						   static_cast<long long>(delivered_), static_cast<long long>(containerFrames_));
+					error_.set("input '%s': truncated or corrupt: decoding stopped after %lld of %lld frames",
+						   path_.c_str(), static_cast<long long>(delivered_),
+						   static_cast<long long>(containerFrames_));
 					return ReadResult::Error;
 				}
 				return ReadResult::End;
@@ -238,7 +239,8 @@ public:
 		info_.frameCount = static_cast<std::int64_t>(files_.size());
 		if (options_.frames > 0 && options_.frames < info_.frameCount)
 			info_.frameCount = options_.frames;
-		info_.description = "folder '" + path_ + "' " + std::to_string(files_.size()) + " images " + sizeText(first.cols, first.rows);
+		info_.description =
+			"folder '" + path_ + "' " + std::to_string(files_.size()) + " images " + sizeText(first.cols, first.rows);
 		return Status::ok();
 	}
 	const SourceInfo &info() const noexcept override { return info_; }
@@ -255,7 +257,8 @@ public:
 			return ReadResult::Error;
 		}
 		if (options_.width == 0 && (image_.cols != nativeW_ || image_.rows != nativeH_)) {
-			error_.set("input '%s': image is %dx%d, the folder's first image is %dx%d", file.c_str(), image_.cols, image_.rows, nativeW_, nativeH_);
+			error_.set("input '%s': image is %dx%d, the folder's first image is %dx%d", file.c_str(), image_.cols, image_.rows,
+				   nativeW_, nativeH_);
 			return ReadResult::Error;
 		}
 		if (!fitter_.fit(image_, dst, error_, file))

@@ -13,7 +13,7 @@ struct FileSourceOptions {
 	int width = 0;
 	int height = 0;
 	std::int64_t frames = 0; // still image: how many times (0: endless); others: a limit (0: all)
-	double fps = 30.0;       // still image and folder: the rate reported to sinks
+	double fps = 30.0; // still image and folder: the rate reported to sinks
 };
 
 std::unique_ptr<CameraSource> makeVideoFileSource(const std::string &path, const FileSourceOptions &options);

@@ -23,7 +23,7 @@ TEST(Config, ShippedFileEqualsTheBuiltInDefaults)
 {
 	Result<Config> shipped = loadConfigFile(MOODCAM_SOURCE_DIR "/config/moodcam.toml");
 	ASSERT_TRUE(shipped.isOk()) << shipped.status().message();
-	EXPECT_TRUE(shipped.value() == Config{});
+	EXPECT_TRUE(shipped.value() == Config {});
 }
 
 TEST(Config, ReadsEverySection)
@@ -75,7 +75,7 @@ queue_depth = 3
 	ASSERT_EQ(c.buttons.map.size(), 1u);
 	EXPECT_EQ(c.buttons.map[0].action, "passthrough");
 	EXPECT_EQ(c.models.landmarks, "l.mcm");
-	EXPECT_EQ(c.models.faceModel, ModelsConfig{}.faceModel);
+	EXPECT_EQ(c.models.faceModel, ModelsConfig {}.faceModel);
 	EXPECT_EQ(c.log.level, LogLevel::Debug);
 	EXPECT_DOUBLE_EQ(c.budgets.fitMs, 2.0);
 	EXPECT_EQ(c.pipeline.queueDepth, 3);
@@ -94,7 +94,8 @@ TEST(Config, WrongTypesAreNamedWithTheValue)
 {
 	EXPECT_EQ(errorOf("[input]\nwidth = \"wide\"\n"), "config 'test.toml': input.width: expected an integer, got a string \"wide\"");
 	EXPECT_EQ(errorOf("[input]\nrealtime = 1\n"), "config 'test.toml': input.realtime: expected a boolean, got an integer 1");
-	EXPECT_EQ(errorOf("[effect]\nintensity = \"max\"\n"), "config 'test.toml': effect.intensity: expected a number, got a string \"max\"");
+	EXPECT_EQ(errorOf("[effect]\nintensity = \"max\"\n"),
+		  "config 'test.toml': effect.intensity: expected a number, got a string \"max\"");
 	EXPECT_EQ(errorOf("input = 3\n"), "config 'test.toml': input: expected a table, got an integer");
 	EXPECT_EQ(errorOf("[buttons]\nmap = [ 1 ]\n"),
 		  "config 'test.toml': buttons.map[0]: expected a table { line = N, action = \"...\" }, got an integer");
@@ -117,8 +118,10 @@ TEST(Config, UnknownChoicesListWhatIsAllowed)
 	const std::string e = errorOf("[effect]\nexpression = \"smug\"\n");
 	EXPECT_EQ(e, "config 'test.toml': effect.expression = \"smug\": unknown value, must be one of neutral, happy, sad, angry, "
 		     "surprised, disgusted, fearful");
-	EXPECT_EQ(errorOf("[log]\nlevel = \"loud\"\n"), "config 'test.toml': log.level = \"loud\": unknown value, must be one of error, warn, info, debug");
-	EXPECT_NE(errorOf("[buttons]\nmap = [ { line = 1, action = \"dance\" } ]\n").find("buttons.map[0].action = \"dance\": unknown action"),
+	EXPECT_EQ(errorOf("[log]\nlevel = \"loud\"\n"),
+		  "config 'test.toml': log.level = \"loud\": unknown value, must be one of error, warn, info, debug");
+	EXPECT_NE(errorOf("[buttons]\nmap = [ { line = 1, action = \"dance\" } ]\n")
+			  .find("buttons.map[0].action = \"dance\": unknown action"),
 		  std::string::npos);
 	EXPECT_EQ(errorOf("[buttons]\nmap = [ { line = 1, action = \"happy\" }, { line = 1, action = \"sad\" } ]\n"),
 		  "config 'test.toml': buttons.map[1].line = 1: this line is already mapped");

@@ -12,7 +12,7 @@
 #include <new>
 
 namespace {
-std::atomic<long> gAllocations{ 0 };
+std::atomic<long> gAllocations { 0 };
 }
 
 void *operator new(std::size_t n)
@@ -22,10 +22,7 @@ void *operator new(std::size_t n)
 		return p;
 	throw std::bad_alloc();
 }
-void *operator new[](std::size_t n)
-{
-	return operator new(n);
-}
+void *operator new[](std::size_t n) { return operator new(n); }
 void *operator new(std::size_t n, std::align_val_t a)
 {
 	gAllocations.fetch_add(1, std::memory_order_relaxed);
@@ -34,42 +31,15 @@ void *operator new(std::size_t n, std::align_val_t a)
 		return p;
 	throw std::bad_alloc();
 }
-void *operator new[](std::size_t n, std::align_val_t a)
-{
-	return operator new(n, a);
-}
-void operator delete(void *p) noexcept
-{
-	std::free(p);
-}
-void operator delete[](void *p) noexcept
-{
-	std::free(p);
-}
-void operator delete(void *p, std::size_t) noexcept
-{
-	std::free(p);
-}
-void operator delete[](void *p, std::size_t) noexcept
-{
-	std::free(p);
-}
-void operator delete(void *p, std::align_val_t) noexcept
-{
-	std::free(p);
-}
-void operator delete[](void *p, std::align_val_t) noexcept
-{
-	std::free(p);
-}
-void operator delete(void *p, std::size_t, std::align_val_t) noexcept
-{
-	std::free(p);
-}
-void operator delete[](void *p, std::size_t, std::align_val_t) noexcept
-{
-	std::free(p);
-}
+void *operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
+void operator delete(void *p) noexcept { std::free(p); }
+void operator delete[](void *p) noexcept { std::free(p); }
+void operator delete(void *p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void *p, std::size_t) noexcept { std::free(p); }
+void operator delete(void *p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void *p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void *p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void *p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 using namespace moodcam;
 

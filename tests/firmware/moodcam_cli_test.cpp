@@ -98,7 +98,8 @@ TEST(MoodcamCli, PngSequencePassthroughIsBitExact)
 TEST(MoodcamCli, VideoOutputHasAsManyFramesAsTheInput)
 {
 	TempDir dir;
-	const ProcessResult a = runMoodcam({ "--input", "test-pattern", "--size", "320x240", "--frames", "45", "--output", dir / "in.mp4" });
+	const ProcessResult a =
+		runMoodcam({ "--input", "test-pattern", "--size", "320x240", "--frames", "45", "--output", dir / "in.mp4" });
 	ASSERT_EQ(a.exitCode, 0) << a.err;
 	const ProcessResult b = runMoodcam({ "--input", dir / "in.mp4", "--output", dir / "out.mp4", "--size", "0x0", "--stats" });
 	ASSERT_EQ(b.exitCode, 0) << b.err;
@@ -119,7 +120,8 @@ TEST(MoodcamCli, VideoOutputHasAsManyFramesAsTheInput)
 TEST(MoodcamCli, BadConfigIsOneLineAndExitCodeTwo)
 {
 	TempDir dir;
-	expectOneLineError(runMoodcam({ "--config", writeFile(dir, "a.toml", "[input]\nsorce = \"x\"\n") }), 2, "unknown key 'input.sorce'");
+	expectOneLineError(runMoodcam({ "--config", writeFile(dir, "a.toml", "[input]\nsorce = \"x\"\n") }), 2,
+			   "unknown key 'input.sorce'");
 	expectOneLineError(runMoodcam({ "--config", writeFile(dir, "b.toml", "[input]\nfps = \"fast\"\n") }), 2,
 			   "input.fps: expected a number, got a string \"fast\"");
 	expectOneLineError(runMoodcam({ "--config", writeFile(dir, "c.toml", "[effect]\nintensity = 7\n") }), 2,
@@ -136,13 +138,15 @@ TEST(MoodcamCli, UnreadableAndTruncatedInputs)
 {
 	TempDir dir;
 	expectOneLineError(runMoodcam({ "--input", dir / "none.mp4", "--output", "null" }), 3, "none.mp4': no such file");
-	expectOneLineError(runMoodcam({ "--input", writeFile(dir, "text.mp4", "not a video, just words"), "--output", "null" }), 3, "text.mp4");
+	expectOneLineError(runMoodcam({ "--input", writeFile(dir, "text.mp4", "not a video, just words"), "--output", "null" }), 3,
+			   "text.mp4");
 
 	ASSERT_TRUE(cv::imwrite(dir / "img.png", noiseImage(64, 64, 9)));
 	std::filesystem::resize_file(dir / "img.png", 500);
 	expectOneLineError(runMoodcam({ "--input", dir / "img.png", "--output", "null", "--frames", "3" }), 3, "cannot decode");
 
-	const ProcessResult made = runMoodcam({ "--input", "test-pattern", "--size", "320x240", "--frames", "60", "--output", dir / "clip.mp4" });
+	const ProcessResult made =
+		runMoodcam({ "--input", "test-pattern", "--size", "320x240", "--frames", "60", "--output", dir / "clip.mp4" });
 	ASSERT_EQ(made.exitCode, 0) << made.err;
 	std::filesystem::resize_file(dir / "clip.mp4", std::filesystem::file_size(dir / "clip.mp4") / 2);
 	const ProcessResult r = runMoodcam({ "--input", dir / "clip.mp4", "--output", "null" });
@@ -155,9 +159,12 @@ TEST(MoodcamCli, UnwritableOutput)
 {
 	TempDir dir;
 	writeFile(dir, "plainfile", "x");
-	expectOneLineError(runMoodcam({ "--input", "test-pattern", "--frames", "2", "--output", dir / "plainfile/out.mp4" }), 4, "is not a folder");
-	expectOneLineError(runMoodcam({ "--input", "test-pattern", "--frames", "2", "--output", dir / "nodir/out.mp4" }), 4, "does not exist");
-	expectOneLineError(runMoodcam({ "--input", "test-pattern", "--frames", "2", "--output", dir / "out.webm" }), 4, "unknown kind of output");
+	expectOneLineError(runMoodcam({ "--input", "test-pattern", "--frames", "2", "--output", dir / "plainfile/out.mp4" }), 4,
+			   "is not a folder");
+	expectOneLineError(runMoodcam({ "--input", "test-pattern", "--frames", "2", "--output", dir / "nodir/out.mp4" }), 4,
+			   "does not exist");
+	expectOneLineError(runMoodcam({ "--input", "test-pattern", "--frames", "2", "--output", dir / "out.webm" }), 4,
+			   "unknown kind of output");
 }
 
 TEST(MoodcamCli, StopsCleanlyOnSigintAndSigterm)

@@ -7,8 +7,8 @@ using namespace moodcam;
 
 TEST(Options, ParsesEveryFlag)
 {
-	Result<Options> r = parseOptions({ "--config", "a.toml", "--input", "in.mp4", "--output=out.mp4", "--frames", "12",
-					    "--expression", "happy", "--size", "640x480", "--stats" });
+	Result<Options> r = parseOptions({ "--config", "a.toml", "--input", "in.mp4", "--output=out.mp4", "--frames", "12", "--expression",
+					   "happy", "--size", "640x480", "--stats" });
 	ASSERT_TRUE(r.isOk()) << r.status().message();
 	const Options &o = r.value();
 	EXPECT_EQ(*o.configPath, "a.toml");

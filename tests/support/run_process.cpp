@@ -61,10 +61,7 @@ void fill(int status, ProcessResult &r)
 
 } // namespace
 
-std::string binPath(const std::string &name)
-{
-	return std::string(MOODCAM_BIN_DIR) + "/" + name;
-}
+std::string binPath(const std::string &name) { return std::string(MOODCAM_BIN_DIR) + "/" + name; }
 
 std::string readFile(const std::string &path)
 {

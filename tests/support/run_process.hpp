@@ -8,7 +8,7 @@
 namespace moodcam::test {
 
 struct ProcessResult {
-	int exitCode = -1;   // -1 when killed by a signal
+	int exitCode = -1; // -1 when killed by a signal
 	int signal = 0;
 	std::string out;
 	std::string err;

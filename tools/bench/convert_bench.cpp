@@ -31,14 +31,11 @@ void convert(benchmark::State &state, PixelFormat from, PixelFormat to)
 		benchmark::ClobberMemory();
 	}
 	state.SetItemsProcessed(state.iterations());
-	state.counters["Mpix/s"] = benchmark::Counter(static_cast<double>(w) * h * static_cast<double>(state.iterations()) / 1e6,
-						      benchmark::Counter::kIsRate);
+	state.counters["Mpix/s"] =
+		benchmark::Counter(static_cast<double>(w) * h * static_cast<double>(state.iterations()) / 1e6, benchmark::Counter::kIsRate);
 }
 
-void sizes(benchmark::internal::Benchmark *b)
-{
-	b->Args({ 640, 480 })->Args({ 1280, 720 })->Unit(benchmark::kMicrosecond);
-}
+void sizes(benchmark::internal::Benchmark *b) { b->Args({ 640, 480 })->Args({ 1280, 720 })->Unit(benchmark::kMicrosecond); }
 
 } // namespace
 

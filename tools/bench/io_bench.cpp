@@ -107,5 +107,15 @@ void passthroughFake(benchmark::State &state)
 
 } // namespace
 
-BENCHMARK(passthroughFile)->Name("io/passthrough_file_to_null")->Args({ 640, 480 })->Args({ 1280, 720 })->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(passthroughFake)->Name("pipeline/passthrough_fake_to_null")->Args({ 640, 480 })->Args({ 1280, 720 })->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(passthroughFile)
+	->Name("io/passthrough_file_to_null")
+	->Args({ 640, 480 })
+	->Args({ 1280, 720 })
+	->Unit(benchmark::kMillisecond)
+	->UseRealTime();
+BENCHMARK(passthroughFake)
+	->Name("pipeline/passthrough_fake_to_null")
+	->Args({ 640, 480 })
+	->Args({ 1280, 720 })
+	->Unit(benchmark::kMillisecond)
+	->UseRealTime();

@@ -116,7 +116,8 @@ TEST(ColorConvert, BgrToNv12LumaAgreesWithOpenCv)
 
 TEST(ColorConvert, YuyvNv12RoundTripKeepsLumaExactly)
 {
-	Buffer rgb(PixelFormat::Rgb888, 16, 8), yuyv(PixelFormat::Yuyv, 16, 8), nv12(PixelFormat::Nv12, 16, 8), back(PixelFormat::Yuyv, 16, 8);
+	Buffer rgb(PixelFormat::Rgb888, 16, 8), yuyv(PixelFormat::Yuyv, 16, 8), nv12(PixelFormat::Nv12, 16, 8),
+		back(PixelFormat::Yuyv, 16, 8);
 	fillSmooth(rgb.view, 1);
 	ASSERT_TRUE(convertImage(rgb.view, yuyv.view));
 	ASSERT_TRUE(convertImage(yuyv.view, nv12.view));
@@ -150,5 +151,5 @@ TEST(ColorConvert, RefusesMismatchedOrInvalidShapes)
 	std::vector<std::uint8_t> y(64);
 	ImageView yuyv = packedView(y.data(), PixelFormat::Yuyv, 7, 4);
 	EXPECT_FALSE(convertImage(odd.view, yuyv));
-	EXPECT_FALSE(convertImage(ImageView{}, a.view));
+	EXPECT_FALSE(convertImage(ImageView {}, a.view));
 }

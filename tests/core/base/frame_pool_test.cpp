@@ -75,7 +75,7 @@ TEST(FramePool, ConcurrentAcquireNeverSharesASlot)
 	FramePool pool;
 	ASSERT_TRUE(pool.configure(PixelFormat::Bgr888, 16, 2, 8).isOk());
 	std::atomic<int> owners[8] = {};
-	std::atomic<bool> clash{ false };
+	std::atomic<bool> clash { false };
 	auto worker = [&] {
 		for (int i = 0; i < 20000; ++i) {
 			FrameLease l = pool.acquire();

@@ -19,7 +19,7 @@ TEST(DurationSeries, MedianAndP99OfKnownSamples)
 
 TEST(DurationSeries, EmptyIsZero)
 {
-	const DurationSummary d = DurationSeries{}.summarize();
+	const DurationSummary d = DurationSeries {}.summarize();
 	EXPECT_EQ(d.count, 0u);
 	EXPECT_EQ(d.medianMs, 0.0);
 }

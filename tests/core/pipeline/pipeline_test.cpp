@@ -17,8 +17,7 @@ class RecordingStage final : public Stage
 public:
 	RecordingStage(const char *name, std::vector<std::string> &log, ManualClock &clock, std::int64_t costNs, bool failConfigure = false)
 		: name_(name), log_(log), clock_(clock), costNs_(costNs), failConfigure_(failConfigure)
-	{
-	}
+	{}
 	const char *name() const noexcept override { return name_; }
 	Status configure(const PipelineSettings &settings) override
 	{
@@ -58,7 +57,7 @@ TEST(Pipeline, RunsStagesInOrderAndTimesEach)
 	FrameContext ctx;
 	p.process(ctx, clock);
 	p.process(ctx, clock);
-	EXPECT_EQ(log, (std::vector<std::string>{ "detect", "landmarks", "detect", "landmarks" }));
+	EXPECT_EQ(log, (std::vector<std::string> { "detect", "landmarks", "detect", "landmarks" }));
 	EXPECT_TRUE(ctx.effectApplied);
 	ASSERT_EQ(p.stageCount(), 2u);
 	EXPECT_STREQ(p.stageName(1), "landmarks");

@@ -34,10 +34,7 @@ struct Buf {
 	ImageView view;
 };
 
-bool same(const cv::Mat &a, const cv::Mat &b)
-{
-	return a.size() == b.size() && a.type() == b.type() && cv::norm(a, b, cv::NORM_INF) == 0;
-}
+bool same(const cv::Mat &a, const cv::Mat &b) { return a.size() == b.size() && a.type() == b.type() && cv::norm(a, b, cv::NORM_INF) == 0; }
 
 void truncateFile(const std::string &path, double keep)
 {
