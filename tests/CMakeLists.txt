@@ -83,3 +83,16 @@ if(NOT CMAKE_CROSSCOMPILING)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/systemd/verify_units.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:moodcam>)
   set_tests_properties(systemd.verify_units PROPERTIES TIMEOUT 60 LABELS host SKIP_RETURN_CODE 77)
 endif()
+
+# House rules on the source tree itself.
+if(NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME style.check_sources COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/style/check_sources.sh ${PROJECT_SOURCE_DIR})
+  set_tests_properties(style.check_sources PROPERTIES TIMEOUT 120 LABELS host SKIP_RETURN_CODE 77)
+endif()
+
+# moodcam-bench runs and speaks JSON (a smoke test of the binary; numbers are not judged here).
+if(MOODCAM_BUILD_BENCH AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME bench.json_smoke
+    COMMAND bash -c "$<TARGET_FILE:moodcam-bench> --benchmark_filter='^convert/bgr_to_rgb/640/480$' --benchmark_min_time=0.01 --benchmark_format=json | grep -q '\"name\": \"convert/bgr_to_rgb/640/480\"'")
+  set_tests_properties(bench.json_smoke PROPERTIES TIMEOUT 120 LABELS host)
+endif()
