@@ -6,6 +6,7 @@ add_library(moodcam_firmware STATIC
   config.cpp
   frame_loop.cpp
   options.cpp
+  paced_source.cpp
   platform_factory.cpp
   stats_report.cpp
 )

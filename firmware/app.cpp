@@ -139,7 +139,7 @@ int runApp(const std::vector<std::string> &args)
 	loopSettings.maxFrames = cfg.input.frames;
 	loopSettings.dropWhenBehind = in.live;
 	if (Status s = loop.configure(loopSettings); !s)
-		return fail(kExitUsage, s);
+		return fail(kExitInput, s);
 
 	gLoop.store(&loop);
 	installStopHandlers();

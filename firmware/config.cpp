@@ -79,9 +79,7 @@ std::string render(const toml::node &n)
 		s << f->get();
 	else if (auto b = n.as_boolean())
 		s << (b->get() ? "true" : "false");
-	else
-		s << typeName(n);
-	return s.str();
+	return s.str(); // tables, arrays, dates: their type name says enough
 }
 
 std::string numberText(double v)
@@ -207,7 +205,8 @@ public:
 	}
 	void wrongType(const char *key, const char *expected, const toml::node &n)
 	{
-		fail(path(key) + ": expected " + std::string(expected) + ", got " + typeName(n) + " " + render(n));
+		const std::string value = render(n);
+		fail(path(key) + ": expected " + std::string(expected) + ", got " + typeName(n) + (value.empty() ? "" : " " + value));
 	}
 	std::string path(const char *key) const { return section_ + "." + key; }
 

@@ -8,7 +8,8 @@ namespace moodcam {
 
 namespace {
 constexpr auto kPollTimeout = std::chrono::milliseconds(20); // how soon a thread notices a stop
-}
+constexpr int kMaxFrameSide = 4096;
+} // namespace
 
 FrameLoop::FrameLoop(CameraSource &source, Pipeline &pipeline, VideoSink &sink, Clock &clock)
 	: source_(source), pipeline_(pipeline), sink_(sink), clock_(clock)
@@ -21,6 +22,10 @@ Status FrameLoop::configure(const FrameLoopSettings &settings)
 				       std::to_string(FrameQueue::kMaxDepth));
 	settings_ = settings;
 	const SourceInfo &info = source_.info();
+	if (info.width > kMaxFrameSide || info.height > kMaxFrameSide)
+		return invalidArgument(info.description + ": frames of " + std::to_string(info.width) + "x" + std::to_string(info.height) +
+				       " are larger than " + std::to_string(kMaxFrameSide) + "x" + std::to_string(kMaxFrameSide) +
+				       " (set input.width/height or --size to scale them)");
 	// Every slot that can be out at once: capture (1) + a spare for drops (1) + in-queue +
 	// pipeline (1) + out-queue + sink (1).
 	const int slots = 2 * settings.queueDepth + 4;
@@ -92,6 +97,7 @@ void FrameLoop::captureThread() noexcept
 void FrameLoop::sinkThread() noexcept
 {
 	FrameLease lease;
+	int consecutiveErrors = 0;
 	for (;;) {
 		const auto r = outQueue_->pop(lease, kPollTimeout);
 		if (r == FrameQueue::PopResult::Closed)
@@ -105,9 +111,10 @@ void FrameLoop::sinkThread() noexcept
 		if (!ok) {
 			counters_.sinkErrors.fetch_add(1, std::memory_order_relaxed);
 			counters_.dropped.fetch_add(1, std::memory_order_relaxed);
-			if (!settings_.dropWhenBehind)
+			if (!settings_.dropWhenBehind || ++consecutiveErrors >= settings_.maxConsecutiveSinkErrors)
 				fail(sink_.lastError());
 		} else {
+			consecutiveErrors = 0;
 			counters_.framesOut.fetch_add(1, std::memory_order_relaxed);
 			counters_.lastOutputNs.store(end, std::memory_order_relaxed);
 			latencies_.add(end - lease->captureNs);
@@ -124,6 +131,9 @@ Status FrameLoop::run()
 {
 	if (pool_.capacity() == 0)
 		return internalError("frame loop: run() before configure()");
+	if (ran_)
+		return internalError("frame loop: run() called twice");
+	ran_ = true;
 	FrameQueue inQueue(settings_.queueDepth), outQueue(settings_.queueDepth);
 	inQueue_ = &inQueue;
 	outQueue_ = &outQueue;
@@ -133,7 +143,13 @@ Status FrameLoop::run()
 
 	FrameLease lease;
 	FrameContext ctx;
+	bool interrupted = false;
 	for (;;) {
+		// A read that blocks (a camera waiting for a frame) must not hold up a stop.
+		if (!interrupted && stopRequested()) {
+			source_.interrupt();
+			interrupted = true;
+		}
 		const auto r = inQueue.pop(lease, kPollTimeout);
 		if (r == FrameQueue::PopResult::Closed)
 			break;

@@ -22,8 +22,10 @@ struct FrameLoopSettings {
 	// Live sources drop the oldest waiting frame when a stage falls behind, so latency stays
 	// bounded. Non-live sources (files) wait instead, and nothing is lost.
 	bool dropWhenBehind = false;
-	// A live source that fails this many reads in a row ends the loop with its error.
+	// A live run ends with the source's (sink's) error after this many failed reads (writes) in a
+	// row; single failures are counted and skipped. A non-live run ends at the first failure.
 	int maxConsecutiveSourceErrors = 100;
+	int maxConsecutiveSinkErrors = 100;
 };
 
 // Counters written by the loop's threads; read them after run() (or as relaxed snapshots).
@@ -48,7 +50,7 @@ public:
 	Status configure(const FrameLoopSettings &settings);
 
 	// Runs until the source ends, maxFrames, requestStop() or a fatal error. Returns that error
-	// (a non-live source's read error, a file sink's write error), or ok.
+	// (a read or write error, see FrameLoopSettings), or ok. Once per FrameLoop.
 	Status run();
 
 	// Thread-safe and async-signal-safe (one lock-free atomic store).
@@ -78,6 +80,7 @@ private:
 	FrameQueue *outQueue_ = nullptr;
 	std::atomic<bool> stop_ { false };
 	std::atomic<bool> failed_ { false };
+	bool ran_ = false;
 	std::atomic<std::int64_t> newestSequence_ { -1 };
 	ErrorText failure_;
 	LoopCounters counters_;

@@ -4,6 +4,7 @@
 #include "core/base/clock.hpp"
 #include "platform/api/camera_source.hpp"
 
+#include <atomic>
 #include <memory>
 
 namespace moodcam {
@@ -11,37 +12,28 @@ namespace moodcam {
 class PacedSource final : public CameraSource
 {
 public:
-	PacedSource(std::unique_ptr<CameraSource> inner, double fps, Clock &clock) : inner_(std::move(inner)), fps_(fps), clock_(clock) {}
+	PacedSource(std::unique_ptr<CameraSource> inner, double fps, Clock &clock);
 
-	Status open() override
-	{
-		MOODCAM_TRY(inner_->open());
-		info_ = inner_->info();
-		info_.fps = fps_;
-		info_.live = true;
-		info_.description += " (paced at " + std::to_string(static_cast<int>(fps_)) + " fps)";
-		nextNs_ = clock_.nowNs();
-		return Status::ok();
-	}
+	Status open() override;
 	const SourceInfo &info() const noexcept override { return info_; }
-	ReadResult read(const ImageView &dst) noexcept override
-	{
-		clock_.sleepUntilNs(nextNs_);
-		lastNs_ = nextNs_;
-		nextNs_ += static_cast<std::int64_t>(1e9 / fps_);
-		return inner_->read(dst);
-	}
+	// Waits for the next frame time, then reads. When reading falls more than a frame behind the
+	// schedule, the schedule restarts from now, as a sensor's would: late frames are not "old".
+	ReadResult read(const ImageView &dst) noexcept override;
 	std::int64_t lastTimestampNs() const noexcept override { return lastNs_; }
 	const char *lastError() const noexcept override { return inner_->lastError(); }
-	void interrupt() noexcept override { inner_->interrupt(); }
+	void interrupt() noexcept override;
+
+	std::int64_t scheduleRestarts() const noexcept { return restarts_; }
 
 private:
 	std::unique_ptr<CameraSource> inner_;
-	double fps_;
+	std::int64_t periodNs_;
 	Clock &clock_;
 	SourceInfo info_;
-	std::int64_t nextNs_ = 0;
+	std::int64_t nextNs_ = -1; // -1: the first read starts the schedule
 	std::int64_t lastNs_ = -1;
+	std::int64_t restarts_ = 0;
+	std::atomic<bool> interrupted_ { false };
 };
 
 } // namespace moodcam

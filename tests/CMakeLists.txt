@@ -58,7 +58,8 @@ target_include_directories(platform_file_test PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 moodcam_test(firmware_test
   SOURCES firmware/config_test.cpp firmware/options_test.cpp firmware/frame_loop_test.cpp
-          firmware/platform_factory_test.cpp firmware/stats_report_test.cpp
+          firmware/platform_factory_test.cpp firmware/stats_report_test.cpp firmware/frame_queue_test.cpp
+          firmware/paced_source_test.cpp
   LIBS moodcam_firmware moodcam_test_support PkgConfig::TOMLPP
   LABEL qemu)
 

@@ -23,7 +23,7 @@ readonly MOODCAM_ASSETS="${MOODCAM_ASSETS:-$REPO/../shared/assets}"
 readonly APT_PACKAGES=(
     libopencv-dev libopencv-contrib-dev opencv-data libeigen3-dev libcamera-dev libgpiod-dev
     libegl-dev libgles-dev libgbm-dev libdrm-dev libsystemd-dev libgtest-dev libbenchmark-dev
-    libtomlplusplus-dev ffmpeg g++-aarch64-linux-gnu qemu-user-static mmdebstrap pkg-config cmake
+    libtomlplusplus-dev ffmpeg g++-aarch64-linux-gnu qemu-user-static mmdebstrap pkg-config cmake clang-format
     ninja-build
 )
 
@@ -160,8 +160,10 @@ step_astronaut() {
     if [[ ! -f "$deb" ]]; then
         say "astronaut.png: apt-get download $SKIMAGE_PKG=$SKIMAGE_VERSION"
         # apt checks the .deb against the signed archive index while downloading.
+        # A machine whose package lists are stale or gone gets them refreshed once, then one more try.
         (cd "$DEPS" && apt-get "${apt_sandbox_opts[@]}" -qq download "$SKIMAGE_PKG=$SKIMAGE_VERSION") ||
-            die "apt-get download $SKIMAGE_PKG=$SKIMAGE_VERSION failed (run 'apt-get update'? the version must still be in the archive)"
+            { as_root apt-get update -qq && (cd "$DEPS" && apt-get "${apt_sandbox_opts[@]}" -qq download "$SKIMAGE_PKG=$SKIMAGE_VERSION"); } ||
+            die "apt-get download $SKIMAGE_PKG=$SKIMAGE_VERSION failed (the version must still be in the archive)"
     fi
     say "astronaut.png: extracting from $SKIMAGE_DEB"
     local tmp; tmp="$(mktemp -d "$DEPS/.skimage.XXXXXX")"

@@ -20,12 +20,28 @@ public:
 		for (const T &v : other)
 			pushBack(v);
 	}
+	FixedVector(FixedVector &&other) noexcept(std::is_nothrow_move_constructible_v<T>)
+	{
+		for (T &v : other)
+			pushBack(std::move(v));
+		other.clear();
+	}
 	FixedVector &operator=(const FixedVector &other)
 	{
 		if (this != &other) {
 			clear();
 			for (const T &v : other)
 				pushBack(v);
+		}
+		return *this;
+	}
+	FixedVector &operator=(FixedVector &&other) noexcept(std::is_nothrow_move_constructible_v<T>)
+	{
+		if (this != &other) {
+			clear();
+			for (T &v : other)
+				pushBack(std::move(v));
+			other.clear();
 		}
 		return *this;
 	}
@@ -70,9 +86,9 @@ public:
 		assert(i < size_);
 		return *std::launder(slot(i));
 	}
-	T *begin() noexcept { return std::launder(slot(0)); }
+	T *begin() noexcept { return size_ ? std::launder(slot(0)) : slot(0); }
 	T *end() noexcept { return begin() + size_; }
-	const T *begin() const noexcept { return std::launder(slot(0)); }
+	const T *begin() const noexcept { return size_ ? std::launder(slot(0)) : slot(0); }
 	const T *end() const noexcept { return begin() + size_; }
 	T &back() noexcept { return (*this)[size_ - 1]; }
 

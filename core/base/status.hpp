@@ -1,6 +1,7 @@
 // Status and Result<T>: the error values every configure() and loader returns.
 #pragma once
 
+#include <cassert>
 #include <optional>
 #include <string>
 #include <utility>
@@ -57,20 +58,28 @@ template <typename T> class [[nodiscard]] Result
 {
 public:
 	Result(T value) : value_(std::move(value)) {}
-	Result(Status status) : status_(std::move(status)) {}
+	// A Result made from a Status has no value: the status must be an error.
+	Result(Status status) : status_(std::move(status)) { assert(!status_.isOk() && "Result from an ok Status has no value"); }
 
 	bool isOk() const noexcept { return status_.isOk(); }
 	explicit operator bool() const noexcept { return isOk(); }
 	const Status &status() const noexcept { return status_; }
 
-	T &value() & { return *value_; }
-	const T &value() const & { return *value_; }
-	T &&value() && { return std::move(*value_); }
-	T *operator->() { return &*value_; }
-	const T *operator->() const { return &*value_; }
-	T &operator*() & { return *value_; }
+	// Only on an ok Result: reading the value of a failed one is a programmer bug.
+	T &value() & { return checked(); }
+	const T &value() const & { return const_cast<Result *>(this)->checked(); }
+	T &&value() && { return std::move(checked()); }
+	T *operator->() { return &checked(); }
+	const T *operator->() const { return &const_cast<Result *>(this)->checked(); }
+	T &operator*() & { return checked(); }
 
 private:
+	T &checked()
+	{
+		assert(value_.has_value() && "value() of a failed Result");
+		return *value_;
+	}
+
 	std::optional<T> value_;
 	Status status_;
 };

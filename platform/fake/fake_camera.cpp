@@ -16,6 +16,8 @@ Status FakeCamera::open()
 	if (script_.width < 16 || script_.height < 2 || script_.width % 2 || script_.height % 2)
 		return invalidArgument("fake camera: size " + std::to_string(script_.width) + "x" + std::to_string(script_.height) +
 				       " must be even and at least 16x2");
+	if (!(script_.fps > 0 && script_.fps <= 10000))
+		return invalidArgument("fake camera: fps " + std::to_string(script_.fps) + " must be in (0, 10000]");
 	if (script_.live && !clock_)
 		return internalError("fake camera: a live camera needs a clock");
 	info_.width = script_.width;

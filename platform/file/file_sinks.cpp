@@ -46,7 +46,11 @@ bool asBgr(const ImageView &frame, cv::Mat &buffer, cv::Mat &out) noexcept
 		out = cv::Mat(frame.height, frame.width, CV_8UC3, frame.planes[0], frame.strides[0]);
 		return true;
 	}
-	buffer.create(frame.height, frame.width, CV_8UC3);
+	try {
+		buffer.create(frame.height, frame.width, CV_8UC3); // once: later frames reuse it
+	} catch (const std::exception &) {
+		return false;
+	}
 	ImageView dst;
 	dst.planes[0] = buffer.data;
 	dst.strides[0] = buffer.step[0];
@@ -96,7 +100,12 @@ public:
 			error_.set("output '%s': cannot convert %s frame", path_.c_str(), pixelFormatName(frame.format));
 			return false;
 		}
-		writer_.write(bgr);
+		try {
+			writer_.write(bgr);
+		} catch (const std::exception &e) {
+			error_.set("output '%s': %s", path_.c_str(), e.what());
+			return false;
+		}
 		++written_;
 		return true;
 	}
@@ -108,10 +117,26 @@ public:
 		if (!writer_.isOpened())
 			return Status::ok();
 		writer_.release();
+		if (written_ == 0)
+			return Status::ok();
+		// VideoWriter reports no write errors: read the finished file's frame count back instead.
 		std::error_code ec;
-		if (written_ > 0 && fs::file_size(path_, ec) == 0)
+		if (fs::file_size(path_, ec) == 0 || ec)
 			return ioError("output '" + path_ + "': video is empty after writing " + std::to_string(written_) +
 				       " frames (disk full?)");
+		std::int64_t stored = -1;
+		try {
+			cv::VideoCapture check(path_, cv::CAP_FFMPEG);
+			if (check.isOpened())
+				stored = static_cast<std::int64_t>(check.get(cv::CAP_PROP_FRAME_COUNT));
+		} catch (const std::exception &) {
+			stored = -1;
+		}
+		if (stored < 0)
+			return ioError("output '" + path_ + "': the finished video cannot be read back (disk full or write error?)");
+		if (stored < written_)
+			return ioError("output '" + path_ + "': the video holds " + std::to_string(stored) + " of " +
+				       std::to_string(written_) + " frames written (disk full or write error?)");
 		return Status::ok();
 	}
 	std::string description() const override { return "video '" + path_ + "' (" + fourcc_ + ")"; }
@@ -166,13 +191,17 @@ public:
 		    fs::is_directory(folder.parent_path().empty() ? "." : folder.parent_path(), ec))
 			fs::create_directory(folder, ec);
 		MOODCAM_TRY(checkWritableFolder("output", pattern_, fs::path(pattern_).parent_path()));
+		if (pattern_.size() + 24 >= kMaxPath)
+			return invalidArgument("output '" + pattern_ + "': path is too long");
+		name_.reserve(kMaxPath);
 		return Status::ok();
 	}
 
 	bool write(const ImageView &frame) noexcept override
 	{
-		char name[4096];
+		char name[kMaxPath];
 		std::snprintf(name, sizeof(name), pattern_.c_str(), static_cast<int>(index_));
+		name_.assign(name); // fits the capacity reserved in open(): no allocation here
 		cv::Mat bgr;
 		if (!asBgr(frame, buffer_, bgr)) {
 			error_.set("output '%s': cannot convert %s frame", name, pixelFormatName(frame.format));
@@ -180,8 +209,8 @@ public:
 		}
 		bool ok = false;
 		try {
-			ok = cv::imwrite(name, bgr);
-		} catch (const cv::Exception &) {
+			ok = cv::imwrite(name_, bgr);
+		} catch (const std::exception &) {
 			ok = false;
 		}
 		if (!ok) {
@@ -196,7 +225,9 @@ public:
 	std::string description() const override { return "PNG sequence '" + pattern_ + "'"; }
 
 private:
+	static constexpr std::size_t kMaxPath = 4096;
 	std::string pattern_;
+	std::string name_;
 	bool createFolder_ = false;
 	cv::Mat buffer_;
 	ErrorText error_;

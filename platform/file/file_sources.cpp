@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <system_error>
 #include <vector>
 
@@ -40,6 +41,21 @@ Status checkReadableFile(const std::string &what, const std::string &path)
 		return invalidArgument(what + " '" + path + "': is a folder, expected a file");
 	if (fs::file_size(path, ec) == 0)
 		return invalidArgument(what + " '" + path + "': file is empty");
+	std::ifstream probe(path, std::ios::binary);
+	if (!probe)
+		return ioError(what + " '" + path + "': cannot open for reading: " + std::strerror(errno));
+	return Status::ok();
+}
+
+// Decoded pixels we can turn into frames: 8-bit grey, BGR or BGRA.
+Status checkDecodedPixels(const std::string &path, const cv::Mat &m)
+{
+	if (m.depth() != CV_8U)
+		return invalidArgument("input '" + path + "': " + std::to_string(8 * m.elemSize1()) +
+				       "-bit samples are not supported, expected 8-bit");
+	if (m.channels() != 1 && m.channels() != 3 && m.channels() != 4)
+		return invalidArgument("input '" + path + "': " + std::to_string(m.channels()) +
+				       " channels are not supported, expected grey, colour or colour with alpha");
 	return Status::ok();
 }
 
@@ -54,29 +70,34 @@ ImageView viewOf(cv::Mat &m)
 	return v;
 }
 
-// Shared tail of every file source: bring a decoded BGR frame to dst's size and format.
+// Shared tail of every file source: bring a decoded frame to dst's size and format.
 class FrameFitter
 {
 public:
 	bool fit(cv::Mat &decoded, const ImageView &dst, ErrorText &error, const std::string &name) noexcept
 	{
-		cv::Mat *src = &decoded;
-		if (decoded.channels() == 1 || decoded.channels() == 4) {
-			cv::cvtColor(decoded, bgr_, decoded.channels() == 1 ? cv::COLOR_GRAY2BGR : cv::COLOR_BGRA2BGR);
-			src = &bgr_;
-		}
-		if (src->depth() != CV_8U) {
-			error.set("input '%s': %d-bit pixels are not supported, expected 8-bit", name.c_str(),
-				  src->depth() == CV_16U ? 16 : 32);
+		if (decoded.depth() != CV_8U || (decoded.channels() != 1 && decoded.channels() != 3 && decoded.channels() != 4)) {
+			error.set("input '%s': frame with %d channels of %d-bit samples, expected 8-bit grey or colour", name.c_str(),
+				  decoded.channels(), static_cast<int>(8 * decoded.elemSize1()));
 			return false;
 		}
-		if (src->cols != dst.width || src->rows != dst.height) {
-			cv::resize(*src, resized_, cv::Size(dst.width, dst.height), 0, 0, cv::INTER_AREA);
-			src = &resized_;
-		}
-		if (!convertImage(viewOf(*src), dst)) {
-			error.set("input '%s': cannot convert %dx%d frame to %s", name.c_str(), src->cols, src->rows,
-				  pixelFormatName(dst.format));
+		try {
+			cv::Mat *src = &decoded;
+			if (decoded.channels() != 3) {
+				cv::cvtColor(decoded, bgr_, decoded.channels() == 1 ? cv::COLOR_GRAY2BGR : cv::COLOR_BGRA2BGR);
+				src = &bgr_;
+			}
+			if (src->cols != dst.width || src->rows != dst.height) {
+				cv::resize(*src, resized_, cv::Size(dst.width, dst.height), 0, 0, cv::INTER_AREA);
+				src = &resized_;
+			}
+			if (!convertImage(viewOf(*src), dst)) {
+				error.set("input '%s': cannot convert %dx%d frame to %s", name.c_str(), src->cols, src->rows,
+					  pixelFormatName(dst.format));
+				return false;
+			}
+		} catch (const std::exception &e) {
+			error.set("input '%s': %s", name.c_str(), e.what());
 			return false;
 		}
 		return true;
@@ -85,6 +106,26 @@ public:
 private:
 	cv::Mat bgr_, resized_;
 };
+
+// cv::VideoCapture::read, with OpenCV's exceptions turned into a failed read.
+bool readFrame(cv::VideoCapture &capture, cv::Mat &frame) noexcept
+{
+	try {
+		return capture.read(frame) && !frame.empty();
+	} catch (const std::exception &) {
+		return false;
+	}
+}
+
+// cv::imread, with OpenCV's exceptions (oversized or malformed headers) turned into an empty image.
+cv::Mat readImage(const std::string &path) noexcept
+{
+	try {
+		return cv::imread(path, cv::IMREAD_UNCHANGED);
+	} catch (const std::exception &) {
+		return {};
+	}
+}
 
 void pickSize(const FileSourceOptions &options, int nativeW, int nativeH, SourceInfo &info)
 {
@@ -102,10 +143,16 @@ public:
 	Status open() override
 	{
 		MOODCAM_TRY(checkReadableFile("input", path_));
-		if (!capture_.open(path_, cv::CAP_FFMPEG) || !capture_.isOpened())
+		bool opened = false;
+		try {
+			opened = capture_.open(path_, cv::CAP_FFMPEG) && capture_.isOpened();
+		} catch (const std::exception &) {
+			opened = false;
+		}
+		if (!opened)
 			return invalidArgument("input '" + path_ + "': cannot open as a video (truncated, corrupt or not a video)");
 		// Decode the first frame now, so a file that opens but does not decode fails here.
-		if (!capture_.read(frame_) || frame_.empty())
+		if (!readFrame(capture_, frame_))
 			return invalidArgument("input '" + path_ + "': no decodable frame (truncated or corrupt video)");
 		havePending_ = true;
 		const double fps = capture_.get(cv::CAP_PROP_FPS);
@@ -131,7 +178,7 @@ public:
 		if (options_.frames > 0 && delivered_ >= options_.frames)
 			return ReadResult::End;
 		if (!havePending_) {
-			if (!capture_.read(frame_) || frame_.empty()) {
+			if (!readFrame(capture_, frame_)) {
 				// A container that promised more frames than decode is a truncated file. One frame of
 				// slack: some containers round their count.
 				if (containerFrames_ > 0 && delivered_ + 1 < containerFrames_) {
@@ -166,10 +213,10 @@ private:
 Status decodeImage(const std::string &path, cv::Mat &out)
 {
 	MOODCAM_TRY(checkReadableFile("input", path));
-	out = cv::imread(path, cv::IMREAD_UNCHANGED);
+	out = readImage(path);
 	if (out.empty())
 		return invalidArgument("input '" + path + "': cannot decode as an image (truncated, corrupt or unknown format)");
-	return Status::ok();
+	return checkDecodedPixels(path, out);
 }
 
 class StillImageSource final : public CameraSource
@@ -221,9 +268,9 @@ public:
 		std::error_code ec;
 		if (!fs::is_directory(path_, ec))
 			return notFound("input '" + path_ + "': no such folder");
-		for (const auto &entry : fs::directory_iterator(path_, ec))
-			if (entry.is_regular_file() && isImagePath(entry.path().string()))
-				files_.push_back(entry.path().string());
+		for (fs::directory_iterator it(path_, ec), end; !ec && it != end; it.increment(ec))
+			if (it->is_regular_file(ec) && isImagePath(it->path().string()))
+				files_.push_back(it->path().string());
 		if (ec)
 			return ioError("input '" + path_ + "': cannot list folder: " + ec.message());
 		if (files_.empty())
@@ -251,7 +298,7 @@ public:
 		if (next_ >= static_cast<std::size_t>(info_.frameCount))
 			return ReadResult::End;
 		const std::string &file = files_[next_++];
-		image_ = cv::imread(file, cv::IMREAD_UNCHANGED);
+		image_ = readImage(file);
 		if (image_.empty()) {
 			error_.set("input '%s': cannot decode as an image (truncated, corrupt or unknown format)", file.c_str());
 			return ReadResult::Error;

@@ -97,6 +97,7 @@ TEST(Config, WrongTypesAreNamedWithTheValue)
 	EXPECT_EQ(errorOf("[effect]\nintensity = \"max\"\n"),
 		  "config 'test.toml': effect.intensity: expected a number, got a string \"max\"");
 	EXPECT_EQ(errorOf("input = 3\n"), "config 'test.toml': input: expected a table, got an integer");
+	EXPECT_EQ(errorOf("[input]\nwidth = [1, 2]\n"), "config 'test.toml': input.width: expected an integer, got an array");
 	EXPECT_EQ(errorOf("[buttons]\nmap = [ 1 ]\n"),
 		  "config 'test.toml': buttons.map[0]: expected a table { line = N, action = \"...\" }, got an integer");
 }

@@ -48,18 +48,22 @@ namespace {
 constexpr std::int64_t kWarmUp = 100;
 constexpr std::int64_t kMeasured = 1200;
 
-// Snapshots the allocation counter when the warm-up ends and when the measured frames are done.
+// Snapshots the allocation counter when the warm-up ends and when the measured frames are done,
+// then stops the loop: the test does not depend on how many frames a live run drops.
 class CountingSink final : public VideoSink
 {
 public:
+	FrameLoop *loop = nullptr;
 	Status open(const SinkFormat &) override { return Status::ok(); }
 	bool write(const ImageView &frame) noexcept override
 	{
 		checksum_ += frame.planes[0][0];
 		if (writes_ == kWarmUp)
 			atWarm_ = gAllocations.load();
-		if (writes_ == kWarmUp + kMeasured)
+		if (writes_ == kWarmUp + kMeasured) {
 			atEnd_ = gAllocations.load();
+			loop->requestStop();
+		}
 		++writes_;
 		return true;
 	}
@@ -102,7 +106,7 @@ TEST(FrameLoopAllocations, NonePerFrameAfterWarmUp)
 		script.height = 120;
 		script.live = live;
 		script.fps = 2000; // live, but fast enough to keep the test short
-		script.frames = live ? 4 * (kWarmUp + kMeasured) : kWarmUp + kMeasured + 50;
+		script.frames = -1; // the sink stops the loop after the measured frames
 		FakeCamera camera(script, &clock);
 		ASSERT_TRUE(camera.open().isOk());
 		CountingSink sink;
@@ -110,11 +114,12 @@ TEST(FrameLoopAllocations, NonePerFrameAfterWarmUp)
 		ASSERT_TRUE(pipeline.addStage(std::make_unique<InvertStage>()).isOk());
 		ASSERT_TRUE(pipeline.configure({}).isOk());
 		FrameLoop loop(camera, pipeline, sink, clock);
+		sink.loop = &loop;
 		FrameLoopSettings settings;
 		settings.dropWhenBehind = live;
 		ASSERT_TRUE(loop.configure(settings).isOk());
 		ASSERT_TRUE(loop.run().isOk());
-		ASSERT_GT(sink.writes(), kWarmUp + kMeasured) << "live=" << live << ": too many drops to measure";
+		ASSERT_GT(sink.writes(), kWarmUp + kMeasured) << "live=" << live;
 		EXPECT_EQ(sink.allocationsDuringMeasuredFrames(), 0) << "live=" << live;
 	}
 }

@@ -177,6 +177,109 @@ TEST(FrameLoop, LiveSourceThatKeepsFailingEndsTheLoop)
 	EXPECT_EQ(loop.counters().sourceErrors.load(), 5);
 }
 
+TEST(FrameLoop, LiveSinkThatKeepsFailingEndsTheLoopButOneFailureDoesNot)
+{
+	{
+		// One failed write of a live run is counted and skipped.
+		FakeCameraScript script = smallCamera(true, 20);
+		script.fps = 1000;
+		Rig rig(script, 3);
+		FrameLoop loop(rig.camera, rig.pipeline, rig.sink, rig.clock);
+		FrameLoopSettings settings;
+		settings.dropWhenBehind = true;
+		ASSERT_TRUE(loop.configure(settings).isOk());
+		ASSERT_TRUE(loop.run().isOk());
+		EXPECT_EQ(loop.counters().sinkErrors.load(), 1);
+	}
+	{
+		// A sink that never accepts a frame ends an endless live run with its message.
+		class BrokenSink final : public VideoSink
+		{
+		public:
+			Status open(const SinkFormat &) override { return Status::ok(); }
+			bool write(const ImageView &) noexcept override { return false; }
+			const char *lastError() const noexcept override { return "output 'x': disk full"; }
+			Status close() override { return Status::ok(); }
+			std::string description() const override { return "broken"; }
+		} broken;
+		FakeCameraScript script = smallCamera(true, -1);
+		script.fps = 1000;
+		Rig rig(script);
+		FrameLoop loop(rig.camera, rig.pipeline, broken, rig.clock);
+		FrameLoopSettings settings;
+		settings.dropWhenBehind = true;
+		settings.maxConsecutiveSinkErrors = 10;
+		ASSERT_TRUE(loop.configure(settings).isOk());
+		const Status s = loop.run();
+		ASSERT_FALSE(s.isOk());
+		EXPECT_EQ(s.message(), "output 'x': disk full");
+		// Ten in a row end the run; the few frames already queued are still tried.
+		EXPECT_GE(loop.counters().sinkErrors.load(), 10);
+		EXPECT_LE(loop.counters().sinkErrors.load(), 10 + 2 * 2 + 2);
+	}
+}
+
+TEST(FrameLoop, StopInterruptsABlockedRead)
+{
+	// A source whose read() blocks until interrupted, like a camera with no frame coming.
+	class StuckCamera final : public CameraSource
+	{
+	public:
+		Status open() override
+		{
+			info_.width = 32;
+			info_.height = 16;
+			info_.live = true;
+			info_.description = "stuck camera";
+			return Status::ok();
+		}
+		const SourceInfo &info() const noexcept override { return info_; }
+		ReadResult read(const ImageView &) noexcept override
+		{
+			while (!interrupted_.load())
+				std::this_thread::sleep_for(std::chrono::milliseconds(1));
+			return ReadResult::End;
+		}
+		const char *lastError() const noexcept override { return ""; }
+		void interrupt() noexcept override { interrupted_ = true; }
+
+	private:
+		SourceInfo info_;
+		std::atomic<bool> interrupted_ { false };
+	} stuck;
+	ASSERT_TRUE(stuck.open().isOk());
+	SteadyClock clock;
+	RecordingSink sink;
+	Pipeline pipeline;
+	FrameLoop loop(stuck, pipeline, sink, clock);
+	ASSERT_TRUE(loop.configure({}).isOk());
+	std::thread stopper([&] {
+		std::this_thread::sleep_for(std::chrono::milliseconds(50));
+		loop.requestStop();
+	});
+	ASSERT_TRUE(loop.run().isOk()); // returns at all: without interrupt() this never ends
+	stopper.join();
+	EXPECT_EQ(loop.counters().framesIn.load(), 0);
+}
+
+TEST(FrameLoop, RefusesOversizedFramesAndASecondRun)
+{
+	{
+		FakeCameraScript script = smallCamera(false, 1);
+		script.width = 4100;
+		script.height = 16;
+		Rig rig(script);
+		FrameLoop loop(rig.camera, rig.pipeline, rig.sink, rig.clock);
+		const Status s = loop.configure({});
+		EXPECT_NE(s.message().find("4100x16 are larger than 4096x4096"), std::string::npos) << s.message();
+	}
+	Rig rig(smallCamera(false, 3));
+	FrameLoop loop(rig.camera, rig.pipeline, rig.sink, rig.clock);
+	ASSERT_TRUE(loop.configure({}).isOk());
+	ASSERT_TRUE(loop.run().isOk());
+	EXPECT_FALSE(loop.run().isOk());
+}
+
 TEST(FrameLoop, RejectsBadQueueDepth)
 {
 	Rig rig(smallCamera(false, 1));

@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
+#include <algorithm>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -18,8 +19,16 @@ using namespace moodcam::test;
 
 namespace {
 
+const std::string kShippedConfig = MOODCAM_SOURCE_DIR "/config/moodcam.toml";
+
+// The shipped config unless the test names one: an installed /etc/moodcam/moodcam.toml must not
+// change what the tests see.
 ProcessResult runMoodcam(std::vector<std::string> args)
 {
+	if (std::find(args.begin(), args.end(), "--config") == args.end()) {
+		args.insert(args.begin(), kShippedConfig);
+		args.insert(args.begin(), "--config");
+	}
 	args.insert(args.begin(), binPath("moodcam"));
 	return runProcess(args);
 }
@@ -145,14 +154,20 @@ TEST(MoodcamCli, UnreadableAndTruncatedInputs)
 	std::filesystem::resize_file(dir / "img.png", 500);
 	expectOneLineError(runMoodcam({ "--input", dir / "img.png", "--output", "null", "--frames", "3" }), 3, "cannot decode");
 
-	const ProcessResult made =
+	// An MP4 cut in half has lost its index: it cannot be opened at all.
+	const ProcessResult mp4 =
 		runMoodcam({ "--input", "test-pattern", "--size", "320x240", "--frames", "60", "--output", dir / "clip.mp4" });
-	ASSERT_EQ(made.exitCode, 0) << made.err;
+	ASSERT_EQ(mp4.exitCode, 0) << mp4.err;
 	std::filesystem::resize_file(dir / "clip.mp4", std::filesystem::file_size(dir / "clip.mp4") / 2);
-	const ProcessResult r = runMoodcam({ "--input", dir / "clip.mp4", "--output", "null" });
-	// Either the container is unreadable (exit 3) or decoding stops early (exit 1): never a short "success".
-	EXPECT_TRUE(r.exitCode == 3 || r.exitCode == 1) << r.exitCode << " " << r.err;
-	expectOneLineError(r, r.exitCode, "clip.mp4");
+	expectOneLineError(runMoodcam({ "--input", dir / "clip.mp4", "--output", "null" }), 3, "clip.mp4");
+
+	// An AVI cut in half opens and decodes its first half: the run must fail, not end "done".
+	const std::string mjpg = writeFile(dir, "mjpg.toml", "[output]\ncodec = \"MJPG\"\n");
+	const ProcessResult avi = runMoodcam(
+		{ "--config", mjpg, "--input", "test-pattern", "--size", "320x240", "--frames", "60", "--output", dir / "clip.avi" });
+	ASSERT_EQ(avi.exitCode, 0) << avi.err;
+	std::filesystem::resize_file(dir / "clip.avi", std::filesystem::file_size(dir / "clip.avi") / 2);
+	expectOneLineError(runMoodcam({ "--input", dir / "clip.avi", "--output", "null" }), 1, "truncated");
 }
 
 TEST(MoodcamCli, UnwritableOutput)
@@ -169,9 +184,13 @@ TEST(MoodcamCli, UnwritableOutput)
 
 TEST(MoodcamCli, StopsCleanlyOnSigintAndSigterm)
 {
-	for (int sig : { SIGTERM, SIGINT }) {
+	// As fast as it goes (SIGTERM, SIGINT), and paced like a live camera (SIGTERM).
+	for (auto [sig, realtime] : { std::pair { SIGTERM, false }, std::pair { SIGINT, false }, std::pair { SIGTERM, true } }) {
+		SCOPED_TRACE("signal " + std::to_string(sig) + (realtime ? ", realtime" : ""));
 		TempDir dir;
-		Child child({ binPath("moodcam"), "--input", "test-pattern", "--size", "320x240", "--output", dir / "out.mp4", "--stats" },
+		const std::string config = realtime ? writeFile(dir, "live.toml", "[input]\nrealtime = true\n") : kShippedConfig;
+		Child child({ binPath("moodcam"), "--config", config, "--input", "test-pattern", "--size", "320x240", "--output",
+			      dir / "out.mp4", "--stats" },
 			    dir / "out.txt", dir / "err.txt");
 		// Wait until frames flow (the output line is logged just before the loop starts).
 		for (int i = 0; i < 1000 && readFile(dir / "err.txt").find("output:") == std::string::npos; ++i)

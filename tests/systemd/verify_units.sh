@@ -15,7 +15,8 @@ status=0
 for unit in "$src"/systemd/*.service; do
     name="$(basename "$unit")"
     sed "s|/usr/bin/moodcam|$bin|" "$unit" >"$work/$name"
-    out="$(systemd-analyze verify --man=no "$work/$name" 2>&1 || true)"
+    # Only what concerns our unit: units it pulls in (multi-user.target, ...) belong to the host.
+    out="$(systemd-analyze verify --man=no "$work/$name" 2>&1 | grep -F "$name" || true)"
     if [[ -n "$out" ]]; then
         echo "FAIL: $name"
         echo "$out"

@@ -209,6 +209,16 @@ TEST(FileIo, TruncatedVideoIsAnErrorNotAShortClip)
 	EXPECT_NE(std::string(source->lastError()).find("truncated"), std::string::npos) << source->lastError();
 }
 
+TEST(FileIo, SixteenBitImagesAreRefusedAtOpen)
+{
+	TempDir dir;
+	cv::Mat deep(8, 8, CV_16UC3, cv::Scalar(1000, 2000, 3000));
+	ASSERT_TRUE(cv::imwrite(dir / "deep.png", deep));
+	const Status st = makeStillImageSource(dir / "deep.png", {})->open();
+	ASSERT_FALSE(st.isOk());
+	EXPECT_NE(st.message().find("16-bit samples are not supported"), std::string::npos) << st.message();
+}
+
 TEST(FileIo, FolderWithMixedSizesIsAnError)
 {
 	TempDir dir;
