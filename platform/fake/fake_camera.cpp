@@ -27,7 +27,7 @@ Status FakeCamera::open()
 	info_.frameCount = script_.frames;
 	info_.description =
 		"test pattern " + std::to_string(script_.width) + "x" + std::to_string(script_.height) + (script_.live ? " live" : "");
-	scratch_.assign(imageBytes(PixelFormat::Bgr888, script_.width, script_.height), 0);
+	scratch_ = OwnedImage(PixelFormat::Bgr888, script_.width, script_.height);
 	nextDueNs_ = clock_ ? clock_->nowNs() : 0;
 	return Status::ok();
 }
@@ -60,9 +60,8 @@ ReadResult FakeCamera::read(const ImageView &dst) noexcept
 	if (dst.format == PixelFormat::Bgr888) {
 		drawPattern(dst, n);
 	} else {
-		const ImageView bgr = packedView(scratch_.data(), PixelFormat::Bgr888, info_.width, info_.height);
-		drawPattern(bgr, n);
-		convertImage(bgr, dst);
+		drawPattern(scratch_.view(), n);
+		convertImage(scratch_.view(), dst);
 	}
 	delivered_.fetch_add(1);
 	return ReadResult::Frame;

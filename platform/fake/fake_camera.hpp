@@ -2,6 +2,7 @@
 #pragma once
 
 #include "core/base/clock.hpp"
+#include "core/base/owned_image.hpp"
 #include "platform/api/camera_source.hpp"
 
 #include <atomic>
@@ -54,7 +55,7 @@ private:
 	std::int64_t nextDueNs_ = 0;
 	std::int64_t lastTimestampNs_ = -1;
 	std::atomic<bool> interrupted_ { false };
-	std::vector<std::uint8_t> scratch_; // BGR pattern when dst is another format
+	OwnedImage scratch_; // BGR pattern when dst is another format
 };
 
 } // namespace moodcam

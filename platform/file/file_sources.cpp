@@ -135,10 +135,27 @@ void pickSize(const FileSourceOptions &options, int nativeW, int nativeH, Source
 
 std::string sizeText(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
 
-class VideoFileSource final : public CameraSource
+// What every file source keeps: its path and options, what it reports, and the fitter.
+class FileSource : public CameraSource
 {
 public:
-	VideoFileSource(std::string path, FileSourceOptions options) : path_(std::move(path)), options_(options) {}
+	FileSource(std::string path, FileSourceOptions options) : path_(std::move(path)), options_(options) {}
+	const SourceInfo &info() const noexcept override { return info_; }
+	const char *lastError() const noexcept override { return error_.c_str(); }
+
+protected:
+	std::string path_;
+	FileSourceOptions options_;
+	SourceInfo info_;
+	ErrorText error_;
+	FrameFitter fitter_;
+	std::int64_t delivered_ = 0;
+};
+
+class VideoFileSource final : public FileSource
+{
+public:
+	using FileSource::FileSource;
 
 	Status open() override
 	{
@@ -170,9 +187,6 @@ public:
 		return Status::ok();
 	}
 
-	const SourceInfo &info() const noexcept override { return info_; }
-	const char *lastError() const noexcept override { return error_.c_str(); }
-
 	ReadResult read(const ImageView &dst) noexcept override
 	{
 		if (options_.frames > 0 && delivered_ >= options_.frames)
@@ -198,16 +212,10 @@ public:
 	}
 
 private:
-	std::string path_;
-	FileSourceOptions options_;
-	SourceInfo info_;
-	ErrorText error_;
 	cv::VideoCapture capture_;
 	cv::Mat frame_;
-	FrameFitter fitter_;
 	bool havePending_ = false;
 	std::int64_t containerFrames_ = -1;
-	std::int64_t delivered_ = 0;
 };
 
 Status decodeImage(const std::string &path, cv::Mat &out)
@@ -219,10 +227,10 @@ Status decodeImage(const std::string &path, cv::Mat &out)
 	return checkDecodedPixels(path, out);
 }
 
-class StillImageSource final : public CameraSource
+class StillImageSource final : public FileSource
 {
 public:
-	StillImageSource(std::string path, FileSourceOptions options) : path_(std::move(path)), options_(options) {}
+	using FileSource::FileSource;
 
 	Status open() override
 	{
@@ -235,9 +243,6 @@ public:
 				    (options_.frames > 0 ? std::to_string(options_.frames) : std::string("endless"));
 		return Status::ok();
 	}
-	const SourceInfo &info() const noexcept override { return info_; }
-	const char *lastError() const noexcept override { return error_.c_str(); }
-
 	ReadResult read(const ImageView &dst) noexcept override
 	{
 		if (options_.frames > 0 && delivered_ >= options_.frames)
@@ -249,19 +254,13 @@ public:
 	}
 
 private:
-	std::string path_;
-	FileSourceOptions options_;
-	SourceInfo info_;
-	ErrorText error_;
 	cv::Mat image_;
-	FrameFitter fitter_;
-	std::int64_t delivered_ = 0;
 };
 
-class ImageFolderSource final : public CameraSource
+class ImageFolderSource final : public FileSource
 {
 public:
-	ImageFolderSource(std::string path, FileSourceOptions options) : path_(std::move(path)), options_(options) {}
+	using FileSource::FileSource;
 
 	Status open() override
 	{
@@ -290,9 +289,6 @@ public:
 			"folder '" + path_ + "' " + std::to_string(files_.size()) + " images " + sizeText(first.cols, first.rows);
 		return Status::ok();
 	}
-	const SourceInfo &info() const noexcept override { return info_; }
-	const char *lastError() const noexcept override { return error_.c_str(); }
-
 	ReadResult read(const ImageView &dst) noexcept override
 	{
 		if (next_ >= static_cast<std::size_t>(info_.frameCount))
@@ -314,15 +310,10 @@ public:
 	}
 
 private:
-	std::string path_;
-	FileSourceOptions options_;
-	SourceInfo info_;
-	ErrorText error_;
 	std::vector<std::string> files_;
 	std::size_t next_ = 0;
 	int nativeW_ = 0, nativeH_ = 0;
 	cv::Mat image_;
-	FrameFitter fitter_;
 };
 
 } // namespace

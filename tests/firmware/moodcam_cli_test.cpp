@@ -1,5 +1,6 @@
 // The moodcam binary end to end: lossless passthrough, frame counts, one-line errors with exit
 // codes for bad config, input and output, and a clean stop on SIGINT/SIGTERM.
+#include "tests/support/cv_images.hpp"
 #include "tests/support/run_process.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -68,15 +69,6 @@ std::string writeFile(const TempDir &dir, const std::string &name, const std::st
 	const std::string path = dir / name;
 	std::ofstream(path) << text;
 	return path;
-}
-
-cv::Mat noiseImage(int w, int h, unsigned seed)
-{
-	cv::Mat m(h, w, CV_8UC3);
-	std::mt19937 rng(seed);
-	for (std::size_t i = 0; i < m.total() * 3; ++i)
-		m.data[i] = static_cast<std::uint8_t>(rng());
-	return m;
 }
 
 } // namespace

@@ -1,6 +1,8 @@
 // PacedSource: frames on a fixed schedule, a schedule restart when reading falls behind, quick interrupt.
 #include "firmware/paced_source.hpp"
 
+#include "core/base/owned_image.hpp"
+
 #include "platform/fake/fake_camera.hpp"
 #include "platform/fake/manual_clock.hpp"
 
@@ -21,11 +23,6 @@ std::unique_ptr<CameraSource> fileLikeCamera()
 	return std::make_unique<FakeCamera>(script, nullptr);
 }
 
-struct Frame {
-	std::vector<std::uint8_t> bytes = std::vector<std::uint8_t>(imageBytes(PixelFormat::Bgr888, 32, 16));
-	ImageView view = packedView(bytes.data(), PixelFormat::Bgr888, 32, 16);
-};
-
 } // namespace
 
 TEST(PacedSource, DeliversOnAFixedScheduleStartingAtTheFirstRead)
@@ -35,9 +32,9 @@ TEST(PacedSource, DeliversOnAFixedScheduleStartingAtTheFirstRead)
 	ASSERT_TRUE(paced.open().isOk());
 	EXPECT_TRUE(paced.info().live);
 	clock.advanceNs(300'000'000); // opening the sink took a while: no burst of "late" frames
-	Frame f;
+	OwnedImage f(PixelFormat::Bgr888, 32, 16);
 	for (int i = 0; i < 4; ++i) {
-		ASSERT_EQ(paced.read(f.view), ReadResult::Frame);
+		ASSERT_EQ(paced.read(f.view()), ReadResult::Frame);
 		EXPECT_EQ(paced.lastTimestampNs(), 305'000'000 + i * 40'000'000);
 	}
 	EXPECT_EQ(paced.scheduleRestarts(), 0);
@@ -48,10 +45,10 @@ TEST(PacedSource, RestartsTheScheduleWhenReadingFallsBehind)
 	ManualClock clock(0);
 	PacedSource paced(fileLikeCamera(), 25.0, clock);
 	ASSERT_TRUE(paced.open().isOk());
-	Frame f;
-	ASSERT_EQ(paced.read(f.view), ReadResult::Frame);
+	OwnedImage f(PixelFormat::Bgr888, 32, 16);
+	ASSERT_EQ(paced.read(f.view()), ReadResult::Frame);
 	clock.advanceNs(500'000'000); // a stall of 12 frame times
-	ASSERT_EQ(paced.read(f.view), ReadResult::Frame);
+	ASSERT_EQ(paced.read(f.view()), ReadResult::Frame);
 	EXPECT_EQ(paced.lastTimestampNs(), 500'000'000) << "the late frame is stamped now, not 12 frames ago";
 	EXPECT_EQ(paced.scheduleRestarts(), 1);
 }
@@ -61,8 +58,8 @@ TEST(PacedSource, InterruptEndsAWait)
 	ManualClock clock(0);
 	PacedSource paced(fileLikeCamera(), 1.0, clock);
 	ASSERT_TRUE(paced.open().isOk());
-	Frame f;
-	ASSERT_EQ(paced.read(f.view), ReadResult::Frame);
+	OwnedImage f(PixelFormat::Bgr888, 32, 16);
+	ASSERT_EQ(paced.read(f.view()), ReadResult::Frame);
 	paced.interrupt();
-	EXPECT_EQ(paced.read(f.view), ReadResult::End);
+	EXPECT_EQ(paced.read(f.view()), ReadResult::End);
 }

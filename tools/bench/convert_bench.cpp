@@ -1,5 +1,6 @@
 // convert/: pixel-format conversion throughput at the box's frame sizes.
 #include "core/base/color_convert.hpp"
+#include "core/base/owned_image.hpp"
 #include "platform/fake/fake_camera.hpp"
 
 #include <benchmark/benchmark.h>
@@ -10,24 +11,18 @@ using namespace moodcam;
 
 namespace {
 
-struct Buffer {
-	Buffer(PixelFormat f, int w, int h) : bytes(imageBytes(f, w, h), 0), view(packedView(bytes.data(), f, w, h)) {}
-	std::vector<std::uint8_t> bytes;
-	ImageView view;
-};
-
 void convert(benchmark::State &state, PixelFormat from, PixelFormat to)
 {
 	const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
-	Buffer bgr(PixelFormat::Bgr888, w, h), src(from, w, h), dst(to, w, h);
-	FakeCamera::drawPattern(bgr.view, 7);
-	if (!convertImage(bgr.view, src.view)) {
+	OwnedImage bgr(PixelFormat::Bgr888, w, h), src(from, w, h), dst(to, w, h);
+	FakeCamera::drawPattern(bgr.view(), 7);
+	if (!convertImage(bgr.view(), src.view())) {
 		state.SkipWithError("cannot make the source frame");
 		return;
 	}
 	for (auto _ : state) {
-		convertImage(src.view, dst.view);
-		benchmark::DoNotOptimize(dst.bytes.data());
+		convertImage(src.view(), dst.view());
+		benchmark::DoNotOptimize(dst.data());
 		benchmark::ClobberMemory();
 	}
 	state.SetItemsProcessed(state.iterations());

@@ -1,5 +1,6 @@
 // Image geometry: plane sizes and strides per format, copies that honour strides.
 #include "core/base/image.hpp"
+#include "core/base/owned_image.hpp"
 
 #include <gtest/gtest.h>
 
@@ -50,4 +51,16 @@ TEST(Image, CopyBetweenDifferentStrides)
 		for (int x = 0; x < 8; ++x)
 			EXPECT_EQ(b[y * 16 + x], a[y * 8 + x]);
 	EXPECT_EQ(b[8], 0); // padding untouched
+}
+
+TEST(OwnedImage, MovingKeepsThePixelsAndTheView)
+{
+	OwnedImage a(PixelFormat::Nv12, 8, 4);
+	ASSERT_EQ(a.bytes().size(), 48u);
+	a.data()[0] = 42;
+	const std::uint8_t *pixels = a.view().planes[0];
+	OwnedImage b(std::move(a));
+	EXPECT_EQ(b.view().planes[0], pixels);
+	EXPECT_EQ(b.view().planes[1], pixels + 32);
+	EXPECT_EQ(b.view().planes[0][0], 42);
 }

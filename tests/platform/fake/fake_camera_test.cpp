@@ -2,6 +2,7 @@
 #include "platform/fake/fake_camera.hpp"
 
 #include "core/base/color_convert.hpp"
+#include "core/base/owned_image.hpp"
 #include "platform/fake/manual_clock.hpp"
 
 #include <gtest/gtest.h>
@@ -9,14 +10,6 @@
 #include <vector>
 
 using namespace moodcam;
-
-namespace {
-struct Buf {
-	Buf(PixelFormat f, int w, int h) : bytes(imageBytes(f, w, h)), view(packedView(bytes.data(), f, w, h)) {}
-	std::vector<std::uint8_t> bytes;
-	ImageView view;
-};
-} // namespace
 
 TEST(FakeCamera, StampsFrameNumbersAndEnds)
 {
@@ -27,12 +20,12 @@ TEST(FakeCamera, StampsFrameNumbersAndEnds)
 	script.frames = 3;
 	FakeCamera cam(script, nullptr);
 	ASSERT_TRUE(cam.open().isOk());
-	Buf frame(PixelFormat::Bgr888, 64, 32);
+	OwnedImage frame(PixelFormat::Bgr888, 64, 32);
 	for (std::uint64_t n = 0; n < 3; ++n) {
-		ASSERT_EQ(cam.read(frame.view), ReadResult::Frame);
-		EXPECT_EQ(FakeCamera::stampOf(frame.view), n);
+		ASSERT_EQ(cam.read(frame.view()), ReadResult::Frame);
+		EXPECT_EQ(FakeCamera::stampOf(frame.view()), n);
 	}
-	EXPECT_EQ(cam.read(frame.view), ReadResult::End);
+	EXPECT_EQ(cam.read(frame.view()), ReadResult::End);
 }
 
 TEST(FakeCamera, LiveCameraPacesOnTheClock)
@@ -44,9 +37,9 @@ TEST(FakeCamera, LiveCameraPacesOnTheClock)
 	script.fps = 50;
 	FakeCamera cam(script, &clock);
 	ASSERT_TRUE(cam.open().isOk());
-	Buf frame(PixelFormat::Bgr888, 32, 16);
+	OwnedImage frame(PixelFormat::Bgr888, 32, 16);
 	for (int i = 0; i < 5; ++i)
-		ASSERT_EQ(cam.read(frame.view), ReadResult::Frame);
+		ASSERT_EQ(cam.read(frame.view()), ReadResult::Frame);
 	// Five frames at 50 fps: the fifth is due 4 intervals after the first.
 	EXPECT_EQ(clock.nowNs(), 1'000 + 4 * 20'000'000);
 }
@@ -60,13 +53,13 @@ TEST(FakeCamera, ScriptedFaultsAndUnplugged)
 	script.faults = { { 1, ReadResult::Timeout }, { 2, ReadResult::Error } };
 	FakeCamera cam(script, nullptr);
 	ASSERT_TRUE(cam.open().isOk());
-	Buf frame(PixelFormat::Bgr888, 32, 16);
-	EXPECT_EQ(cam.read(frame.view), ReadResult::Frame);
-	EXPECT_EQ(cam.read(frame.view), ReadResult::Timeout);
-	EXPECT_EQ(cam.read(frame.view), ReadResult::Error);
+	OwnedImage frame(PixelFormat::Bgr888, 32, 16);
+	EXPECT_EQ(cam.read(frame.view()), ReadResult::Frame);
+	EXPECT_EQ(cam.read(frame.view()), ReadResult::Timeout);
+	EXPECT_EQ(cam.read(frame.view()), ReadResult::Error);
 	EXPECT_NE(std::string(cam.lastError()).find("scripted error"), std::string::npos);
-	EXPECT_EQ(cam.read(frame.view), ReadResult::Frame);
-	EXPECT_EQ(FakeCamera::stampOf(frame.view), 1u);
+	EXPECT_EQ(cam.read(frame.view()), ReadResult::Frame);
+	EXPECT_EQ(FakeCamera::stampOf(frame.view()), 1u);
 
 	script.failOpen = true;
 	FakeCamera unplugged(script, nullptr);
@@ -82,8 +75,8 @@ TEST(FakeCamera, ConvertsIntoOtherFormats)
 	script.live = false;
 	FakeCamera cam(script, nullptr);
 	ASSERT_TRUE(cam.open().isOk());
-	Buf nv12(PixelFormat::Nv12, 32, 16), wrong(PixelFormat::Bgr888, 30, 16);
-	EXPECT_EQ(cam.read(nv12.view), ReadResult::Frame);
-	EXPECT_EQ(cam.read(wrong.view), ReadResult::Error);
+	OwnedImage nv12(PixelFormat::Nv12, 32, 16), wrong(PixelFormat::Bgr888, 30, 16);
+	EXPECT_EQ(cam.read(nv12.view()), ReadResult::Frame);
+	EXPECT_EQ(cam.read(wrong.view()), ReadResult::Error);
 	EXPECT_NE(std::string(cam.lastError()).find("30x16"), std::string::npos);
 }

@@ -1,6 +1,7 @@
 // Recording sink: checksums tell frames apart, the scripted failure fires once.
 #include "platform/fake/recording_sink.hpp"
 
+#include "core/base/owned_image.hpp"
 #include "platform/fake/fake_camera.hpp"
 
 #include <gtest/gtest.h>
@@ -11,8 +12,8 @@ using namespace moodcam;
 
 TEST(RecordingSink, RecordsStampsAndFailsWhereScripted)
 {
-	std::vector<std::uint8_t> bytes(imageBytes(PixelFormat::Bgr888, 32, 8));
-	const ImageView v = packedView(bytes.data(), PixelFormat::Bgr888, 32, 8);
+	OwnedImage image(PixelFormat::Bgr888, 32, 8);
+	const ImageView &v = image.view();
 	RecordingSink sink(8, 1);
 	ASSERT_TRUE(sink.open({ 32, 8, 30 }).isOk());
 	FakeCamera::drawPattern(v, 5);

@@ -2,6 +2,7 @@
 #include "platform/file/file_sinks.hpp"
 #include "platform/file/file_sources.hpp"
 
+#include "tests/support/cv_images.hpp"
 #include "tests/support/temp_dir.hpp"
 
 #include <gtest/gtest.h>
@@ -14,25 +15,11 @@
 #include <vector>
 
 using namespace moodcam;
+using moodcam::test::matOf;
+using moodcam::test::noiseImage;
 using moodcam::test::TempDir;
 
 namespace {
-
-cv::Mat noiseImage(int w, int h, unsigned seed)
-{
-	cv::Mat m(h, w, CV_8UC3);
-	std::mt19937 rng(seed);
-	for (std::size_t i = 0; i < m.total() * 3; ++i)
-		m.data[i] = static_cast<std::uint8_t>(rng());
-	return m;
-}
-
-struct Buf {
-	Buf(int w, int h) : bytes(imageBytes(PixelFormat::Bgr888, w, h)), view(packedView(bytes.data(), PixelFormat::Bgr888, w, h)) {}
-	cv::Mat mat() { return cv::Mat(view.height, view.width, CV_8UC3, bytes.data()); }
-	std::vector<std::uint8_t> bytes;
-	ImageView view;
-};
 
 bool same(const cv::Mat &a, const cv::Mat &b) { return a.size() == b.size() && a.type() == b.type() && cv::norm(a, b, cv::NORM_INF) == 0; }
 
@@ -61,12 +48,12 @@ TEST(FileIo, PngSequenceRoundTripIsBitExact)
 	auto source = makeImageFolderSource(dir / "out", {});
 	ASSERT_TRUE(source->open().isOk());
 	EXPECT_EQ(source->info().frameCount, 4);
-	Buf frame(48, 32);
+	OwnedImage frame(PixelFormat::Bgr888, 48, 32);
 	for (int i = 0; i < 4; ++i) {
-		ASSERT_EQ(source->read(frame.view), ReadResult::Frame) << source->lastError();
-		EXPECT_TRUE(same(frame.mat(), images[i])) << "frame " << i;
+		ASSERT_EQ(source->read(frame.view()), ReadResult::Frame) << source->lastError();
+		EXPECT_TRUE(same(matOf(frame), images[i])) << "frame " << i;
 	}
-	EXPECT_EQ(source->read(frame.view), ReadResult::End);
+	EXPECT_EQ(source->read(frame.view()), ReadResult::End);
 }
 
 TEST(FileIo, VideoFileWritesAndReadsBackEveryFrame)
@@ -75,10 +62,10 @@ TEST(FileIo, VideoFileWritesAndReadsBackEveryFrame)
 	const std::string path = dir / "clip.avi";
 	auto sink = makeVideoFileSink(path, "MJPG");
 	ASSERT_TRUE(sink->open({ 64, 48, 25 }).isOk());
-	Buf frame(64, 48);
+	OwnedImage frame(PixelFormat::Bgr888, 64, 48);
 	for (int i = 0; i < 12; ++i) {
-		frame.mat().setTo(cv::Scalar(i * 20, 100, 200 - i * 10));
-		ASSERT_TRUE(sink->write(frame.view)) << sink->lastError();
+		matOf(frame).setTo(cv::Scalar(i * 20, 100, 200 - i * 10));
+		ASSERT_TRUE(sink->write(frame.view())) << sink->lastError();
 	}
 	ASSERT_TRUE(sink->close().isOk());
 
@@ -89,9 +76,9 @@ TEST(FileIo, VideoFileWritesAndReadsBackEveryFrame)
 	EXPECT_NEAR(source->info().fps, 25.0, 0.01);
 	int n = 0;
 	ReadResult r;
-	while ((r = source->read(frame.view)) == ReadResult::Frame) {
+	while ((r = source->read(frame.view())) == ReadResult::Frame) {
 		// Lossy codec: the flat colour comes back within a few levels.
-		EXPECT_NEAR(frame.bytes[0], n * 20, 6);
+		EXPECT_NEAR(frame.bytes()[0], n * 20, 6);
 		++n;
 	}
 	EXPECT_EQ(r, ReadResult::End);
@@ -104,9 +91,9 @@ TEST(FileIo, VideoSourceResizesToTheAskedSizeAndHonoursFrameLimit)
 	const std::string path = dir / "clip.avi";
 	auto sink = makeVideoFileSink(path, "MJPG");
 	ASSERT_TRUE(sink->open({ 64, 48, 25 }).isOk());
-	Buf frame(64, 48);
+	OwnedImage frame(PixelFormat::Bgr888, 64, 48);
 	for (int i = 0; i < 6; ++i)
-		ASSERT_TRUE(sink->write(frame.view));
+		ASSERT_TRUE(sink->write(frame.view()));
 	ASSERT_TRUE(sink->close().isOk());
 	FileSourceOptions options;
 	options.width = 32;
@@ -116,9 +103,9 @@ TEST(FileIo, VideoSourceResizesToTheAskedSizeAndHonoursFrameLimit)
 	ASSERT_TRUE(source->open().isOk());
 	EXPECT_EQ(source->info().width, 32);
 	EXPECT_EQ(source->info().frameCount, 4);
-	Buf small(32, 24);
+	OwnedImage small(PixelFormat::Bgr888, 32, 24);
 	int n = 0;
-	while (source->read(small.view) == ReadResult::Frame)
+	while (source->read(small.view()) == ReadResult::Frame)
 		++n;
 	EXPECT_EQ(n, 4);
 }
@@ -132,12 +119,12 @@ TEST(FileIo, StillImageRepeatsNTimes)
 	options.frames = 3;
 	auto source = makeStillImageSource(dir / "a.png", options);
 	ASSERT_TRUE(source->open().isOk());
-	Buf frame(20, 10);
+	OwnedImage frame(PixelFormat::Bgr888, 20, 10);
 	for (int i = 0; i < 3; ++i) {
-		ASSERT_EQ(source->read(frame.view), ReadResult::Frame);
-		EXPECT_TRUE(same(frame.mat(), img));
+		ASSERT_EQ(source->read(frame.view()), ReadResult::Frame);
+		EXPECT_TRUE(same(matOf(frame), img));
 	}
-	EXPECT_EQ(source->read(frame.view), ReadResult::End);
+	EXPECT_EQ(source->read(frame.view()), ReadResult::End);
 }
 
 TEST(FileIo, GreyAndAlphaImagesBecomeBgr)
@@ -146,17 +133,17 @@ TEST(FileIo, GreyAndAlphaImagesBecomeBgr)
 	cv::Mat grey(8, 8, CV_8UC1, cv::Scalar(77)), rgba(8, 8, CV_8UC4, cv::Scalar(10, 20, 30, 255));
 	ASSERT_TRUE(cv::imwrite(dir / "g.png", grey));
 	ASSERT_TRUE(cv::imwrite(dir / "a.png", rgba));
-	Buf frame(8, 8);
+	OwnedImage frame(PixelFormat::Bgr888, 8, 8);
 	auto g = makeStillImageSource(dir / "g.png", {});
 	ASSERT_TRUE(g->open().isOk());
-	ASSERT_EQ(g->read(frame.view), ReadResult::Frame);
-	EXPECT_EQ(frame.bytes[0], 77);
-	EXPECT_EQ(frame.bytes[2], 77);
+	ASSERT_EQ(g->read(frame.view()), ReadResult::Frame);
+	EXPECT_EQ(frame.bytes()[0], 77);
+	EXPECT_EQ(frame.bytes()[2], 77);
 	auto a = makeStillImageSource(dir / "a.png", {});
 	ASSERT_TRUE(a->open().isOk());
-	ASSERT_EQ(a->read(frame.view), ReadResult::Frame);
-	EXPECT_EQ(frame.bytes[0], 10);
-	EXPECT_EQ(frame.bytes[2], 30);
+	ASSERT_EQ(a->read(frame.view()), ReadResult::Frame);
+	EXPECT_EQ(frame.bytes()[0], 10);
+	EXPECT_EQ(frame.bytes()[2], 30);
 }
 
 TEST(FileIo, MissingEmptyTruncatedAndCorruptInputsSayWhy)
@@ -187,10 +174,10 @@ TEST(FileIo, TruncatedVideoIsAnErrorNotAShortClip)
 	const std::string path = dir / "clip.avi";
 	auto sink = makeVideoFileSink(path, "MJPG");
 	ASSERT_TRUE(sink->open({ 64, 48, 25 }).isOk());
-	Buf frame(64, 48);
+	OwnedImage frame(PixelFormat::Bgr888, 64, 48);
 	for (int i = 0; i < 30; ++i) {
-		cv::randu(frame.mat(), 0, 255);
-		ASSERT_TRUE(sink->write(frame.view));
+		cv::randu(matOf(frame), 0, 255);
+		ASSERT_TRUE(sink->write(frame.view()));
 	}
 	ASSERT_TRUE(sink->close().isOk());
 	truncateFile(path, 0.5);
@@ -202,7 +189,7 @@ TEST(FileIo, TruncatedVideoIsAnErrorNotAShortClip)
 	}
 	ReadResult r;
 	int n = 0;
-	while ((r = source->read(frame.view)) == ReadResult::Frame)
+	while ((r = source->read(frame.view())) == ReadResult::Frame)
 		++n;
 	EXPECT_LT(n, 30);
 	ASSERT_EQ(r, ReadResult::Error) << "read " << n << " frames of 30 and called it the end";
@@ -226,9 +213,9 @@ TEST(FileIo, FolderWithMixedSizesIsAnError)
 	ASSERT_TRUE(cv::imwrite(dir / "1.png", noiseImage(18, 16, 2)));
 	auto source = makeImageFolderSource(dir.path(), {});
 	ASSERT_TRUE(source->open().isOk());
-	Buf frame(16, 16);
-	EXPECT_EQ(source->read(frame.view), ReadResult::Frame);
-	EXPECT_EQ(source->read(frame.view), ReadResult::Error);
+	OwnedImage frame(PixelFormat::Bgr888, 16, 16);
+	EXPECT_EQ(source->read(frame.view()), ReadResult::Frame);
+	EXPECT_EQ(source->read(frame.view()), ReadResult::Error);
 	EXPECT_NE(std::string(source->lastError()).find("18x16"), std::string::npos) << source->lastError();
 }
 

@@ -1,0 +1,34 @@
+// An image that owns its pixels: allocated once at construction (configure time), never per frame.
+#pragma once
+
+#include "core/base/image.hpp"
+
+#include <cstdint>
+#include <vector>
+
+namespace moodcam {
+
+class OwnedImage
+{
+public:
+	OwnedImage() = default;
+	// Zero-filled, tightly packed. The shape must be valid for the format (sizeValidFor()).
+	OwnedImage(PixelFormat format, int width, int height)
+		: bytes_(imageBytes(format, width, height), 0), view_(packedView(bytes_.data(), format, width, height))
+	{}
+	OwnedImage(const OwnedImage &) = delete;
+	OwnedImage &operator=(const OwnedImage &) = delete;
+	// Moving keeps the pixels where they are, so views taken before stay valid.
+	OwnedImage(OwnedImage &&) noexcept = default;
+	OwnedImage &operator=(OwnedImage &&) noexcept = default;
+
+	const ImageView &view() const noexcept { return view_; }
+	std::uint8_t *data() noexcept { return bytes_.data(); }
+	const std::vector<std::uint8_t> &bytes() const noexcept { return bytes_; }
+
+private:
+	std::vector<std::uint8_t> bytes_;
+	ImageView view_;
+};
+
+} // namespace moodcam

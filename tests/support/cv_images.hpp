@@ -1,0 +1,28 @@
+// Test images through OpenCV: seeded noise (incompressible, so lossless paths are really tested)
+// and a cv::Mat header over an OwnedImage.
+#pragma once
+
+#include "core/base/owned_image.hpp"
+
+#include <opencv2/core.hpp>
+
+#include <random>
+
+namespace moodcam::test {
+
+inline cv::Mat noiseImage(int width, int height, unsigned seed)
+{
+	cv::Mat m(height, width, CV_8UC3);
+	std::mt19937 rng(seed);
+	for (std::size_t i = 0; i < m.total() * 3; ++i)
+		m.data[i] = static_cast<std::uint8_t>(rng());
+	return m;
+}
+
+// A BGR888 OwnedImage seen as a cv::Mat (no copy).
+inline cv::Mat matOf(OwnedImage &image)
+{
+	return cv::Mat(image.view().height, image.view().width, CV_8UC3, image.data(), image.view().strides[0]);
+}
+
+} // namespace moodcam::test
