@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -205,6 +206,51 @@ TEST(MoodcamCli, StopsCleanlyOnSigintAndSigterm)
 		EXPECT_GT(written, 0);
 		EXPECT_EQ(static_cast<long>(cap.get(cv::CAP_PROP_FRAME_COUNT)), written);
 	}
+}
+
+TEST(MoodcamCli, FlagsOverrideTheConfigFile)
+{
+	TempDir dir;
+	const std::string config = writeFile(dir, "c.toml",
+					     "[input]\nsource = \"test-pattern\"\nwidth = 64\nheight = 32\nframes = 9\n"
+					     "[effect]\nexpression = \"sad\"\n[output]\nsink = \"null\"\n");
+	const ProcessResult fromFile = runMoodcam({ "--config", config, "--stats" });
+	ASSERT_EQ(fromFile.exitCode, 0) << fromFile.err;
+	EXPECT_NE(fromFile.out.find("\"frames_out\":9,"), std::string::npos) << fromFile.out;
+	EXPECT_NE(fromFile.err.find("expression sad"), std::string::npos) << fromFile.err;
+
+	const ProcessResult flags = runMoodcam(
+		{ "--config", config, "--frames", "4", "--expression", "angry", "--output", dir / "f/", "--size", "48x16", "--stats" });
+	ASSERT_EQ(flags.exitCode, 0) << flags.err;
+	EXPECT_NE(flags.out.find("\"frames_out\":4,"), std::string::npos) << flags.out;
+	EXPECT_NE(flags.err.find("expression angry"), std::string::npos) << flags.err;
+	const cv::Mat last = cv::imread(dir / "f/frame_000003.png");
+	EXPECT_EQ(last.cols, 48);
+	EXPECT_FALSE(std::filesystem::exists(dir / "f/frame_000004.png"));
+}
+
+TEST(MoodcamCli, DemoClipPassesThroughWithEveryFrame)
+{
+	const std::string demo = MOODCAM_SOURCE_DIR "/build/assets/demo/astronaut.mp4";
+	if (!std::filesystem::exists(demo))
+		GTEST_SKIP() << "no demo clip at " << demo << " (tools/setup.sh makes it)";
+	const char *wrapper = std::getenv("MOODCAM_EXEC_WRAPPER");
+	if (wrapper && *wrapper)
+		GTEST_SKIP() << "decoding 150 HD frames under the emulator takes too long; the native run covers it";
+	TempDir dir;
+	const ProcessResult r = runMoodcam({ "--input", demo, "--output", dir / "out.mp4", "--stats" });
+	ASSERT_EQ(r.exitCode, 0) << r.err;
+	EXPECT_NE(r.out.find("\"frames_in\":150,\"frames_out\":150,\"frames_dropped\":0,"), std::string::npos) << r.out;
+	cv::VideoCapture cap(dir / "out.mp4", cv::CAP_FFMPEG);
+	ASSERT_TRUE(cap.isOpened());
+	int n = 0;
+	cv::Mat f;
+	while (cap.read(f)) {
+		ASSERT_EQ(f.cols, 1280);
+		ASSERT_EQ(f.rows, 720);
+		++n;
+	}
+	EXPECT_EQ(n, 150);
 }
 
 TEST(MoodcamCli, HelpAndVersion)
