@@ -21,10 +21,13 @@ namespace {
 constexpr const char *kDefaultConfig = "/etc/moodcam/moodcam.toml";
 constexpr const char *kVersion = "0.1.0";
 
+// Set from the signal handler: lock-free atomics only.
 std::atomic<FrameLoop *> gLoop { nullptr };
+std::atomic<bool> gStopSignal { false };
 
 void onStopSignal(int)
 {
+	gStopSignal.store(true);
 	if (FrameLoop *loop = gLoop.load())
 		loop->requestStop();
 }
@@ -99,6 +102,8 @@ int runApp(const std::vector<std::string> &args)
 		return kExitOk;
 	}
 
+	// From here on SIGINT/SIGTERM mean "stop cleanly", also while the input and output open.
+	installStopHandlers();
 	Result<Config> loaded = loadConfig(options);
 	if (!loaded)
 		return fail(kExitUsage, loaded.status());
@@ -118,12 +123,22 @@ int runApp(const std::vector<std::string> &args)
 	auto sink = makeSink(cfg.output);
 	if (!sink)
 		return fail(kExitOutput, sink.status());
+
+	// Passthrough: the stage list is empty until the face stages are added here.
+	Pipeline pipeline;
+	FrameLoop loop(*source.value(), pipeline, *sink.value(), clock);
+	FrameLoopSettings loopSettings;
+	loopSettings.queueDepth = cfg.pipeline.queueDepth;
+	loopSettings.maxFrames = cfg.input.frames;
+	loopSettings.dropWhenBehind = in.live;
+	// Before the sink opens: an input we cannot take must not truncate an existing output file.
+	if (Status s = loop.configure(loopSettings); !s)
+		return fail(kExitInput, s);
+
 	if (Status s = sink.value()->open({ in.width, in.height, in.fps }); !s)
 		return fail(kExitOutput, s);
 	info(cfg, "output: " + sink.value()->description() + ", expression " + expressionName(cfg.effect.expression));
 
-	// Passthrough: the stage list is empty until the face stages are added here.
-	Pipeline pipeline;
 	PipelineSettings settings;
 	settings.width = in.width;
 	settings.height = in.height;
@@ -133,16 +148,10 @@ int runApp(const std::vector<std::string> &args)
 	if (Status s = pipeline.configure(settings); !s)
 		return fail(kExitUsage, s);
 
-	FrameLoop loop(*source.value(), pipeline, *sink.value(), clock);
-	FrameLoopSettings loopSettings;
-	loopSettings.queueDepth = cfg.pipeline.queueDepth;
-	loopSettings.maxFrames = cfg.input.frames;
-	loopSettings.dropWhenBehind = in.live;
-	if (Status s = loop.configure(loopSettings); !s)
-		return fail(kExitInput, s);
-
 	gLoop.store(&loop);
-	installStopHandlers();
+	if (gStopSignal.load()) // a signal that came while we were starting up
+		loop.requestStop();
+	info(cfg, "running");
 	const Status ran = loop.run();
 	gLoop.store(nullptr);
 	const Status closed = sink.value()->close();
@@ -154,7 +163,7 @@ int runApp(const std::vector<std::string> &args)
 	if (!closed)
 		return fail(kExitOutput, closed);
 	info(cfg, "done: " + std::to_string(loop.counters().framesOut.load()) + " frames written" +
-			  (loop.stopRequested() ? " (stopped by signal)" : ""));
+			  (gStopSignal.load() ? " (stopped by signal)" : ""));
 	return kExitOk;
 }
 

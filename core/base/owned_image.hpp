@@ -4,6 +4,7 @@
 #include "core/base/image.hpp"
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 namespace moodcam {
@@ -18,9 +19,18 @@ public:
 	{}
 	OwnedImage(const OwnedImage &) = delete;
 	OwnedImage &operator=(const OwnedImage &) = delete;
-	// Moving keeps the pixels where they are, so views taken before stay valid.
-	OwnedImage(OwnedImage &&) noexcept = default;
-	OwnedImage &operator=(OwnedImage &&) noexcept = default;
+	// Moving keeps the pixels where they are, so views taken before stay valid; the moved-from
+	// image is left empty.
+	OwnedImage(OwnedImage &&other) noexcept : bytes_(std::move(other.bytes_)), view_(std::exchange(other.view_, {})) {}
+	OwnedImage &operator=(OwnedImage &&other) noexcept
+	{
+		if (this != &other) {
+			bytes_ = std::move(other.bytes_);
+			other.bytes_.clear();
+			view_ = std::exchange(other.view_, {});
+		}
+		return *this;
+	}
 
 	const ImageView &view() const noexcept { return view_; }
 	std::uint8_t *data() noexcept { return bytes_.data(); }

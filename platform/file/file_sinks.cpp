@@ -134,7 +134,8 @@ public:
 		}
 		if (stored < 0)
 			return ioError("output '" + path_ + "': the finished video cannot be read back (disk full or write error?)");
-		if (stored < written_)
+		// One frame of slack: containers without a stored count (.mkv) estimate it from the duration.
+		if (stored + 1 < written_)
 			return ioError("output '" + path_ + "': the video holds " + std::to_string(stored) + " of " +
 				       std::to_string(written_) + " frames written (disk full or write error?)");
 		return Status::ok();
@@ -200,7 +201,11 @@ public:
 	bool write(const ImageView &frame) noexcept override
 	{
 		char name[kMaxPath];
-		std::snprintf(name, sizeof(name), pattern_.c_str(), static_cast<int>(index_));
+		const int length = std::snprintf(name, sizeof(name), pattern_.c_str(), static_cast<int>(index_));
+		if (length < 0 || static_cast<std::size_t>(length) >= sizeof(name)) {
+			error_.set("output '%s': file name for frame %lld is too long", pattern_.c_str(), static_cast<long long>(index_));
+			return false;
+		}
 		name_.assign(name); // fits the capacity reserved in open(): no allocation here
 		cv::Mat bgr;
 		if (!asBgr(frame, buffer_, bgr)) {

@@ -176,6 +176,10 @@ public:
 		info_.fps = std::isfinite(fps) && fps > 0 ? fps : options_.fps;
 		const double count = capture_.get(cv::CAP_PROP_FRAME_COUNT);
 		containerFrames_ = std::isfinite(count) && count > 0 ? static_cast<std::int64_t>(count) : -1;
+		// Only these containers store a frame count; for others (.mkv, .webm) OpenCV estimates it
+		// from the duration, which is no ground to call a file truncated.
+		const std::string ext = lowerExtension(path_);
+		countIsStored_ = ext == ".avi" || ext == ".mp4" || ext == ".mov" || ext == ".m4v";
 		info_.frameCount = containerFrames_;
 		if (options_.frames > 0 && (info_.frameCount < 0 || options_.frames < info_.frameCount))
 			info_.frameCount = options_.frames;
@@ -195,7 +199,7 @@ public:
 			if (!readFrame(capture_, frame_)) {
 				// A container that promised more frames than decode is a truncated file. One frame of
 				// slack: some containers round their count.
-				if (containerFrames_ > 0 && delivered_ + 1 < containerFrames_) {
+				if (countIsStored_ && containerFrames_ > 0 && delivered_ + 1 < containerFrames_) {
 					error_.set("input '%s': truncated or corrupt: decoding stopped after %lld of %lld frames",
 						   path_.c_str(), static_cast<long long>(delivered_),
 						   static_cast<long long>(containerFrames_));
@@ -216,6 +220,7 @@ private:
 	cv::Mat frame_;
 	bool havePending_ = false;
 	std::int64_t containerFrames_ = -1;
+	bool countIsStored_ = false;
 };
 
 Status decodeImage(const std::string &path, cv::Mat &out)
@@ -268,7 +273,7 @@ public:
 		if (!fs::is_directory(path_, ec))
 			return notFound("input '" + path_ + "': no such folder");
 		for (fs::directory_iterator it(path_, ec), end; !ec && it != end; it.increment(ec))
-			if (it->is_regular_file(ec) && isImagePath(it->path().string()))
+			if (std::error_code entryError; it->is_regular_file(entryError) && isImagePath(it->path().string()))
 				files_.push_back(it->path().string());
 		if (ec)
 			return ioError("input '" + path_ + "': cannot list folder: " + ec.message());

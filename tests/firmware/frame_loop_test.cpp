@@ -181,8 +181,7 @@ TEST(FrameLoop, LiveSinkThatKeepsFailingEndsTheLoopButOneFailureDoesNot)
 {
 	{
 		// One failed write of a live run is counted and skipped.
-		FakeCameraScript script = smallCamera(true, 20);
-		script.fps = 1000;
+		FakeCameraScript script = smallCamera(true, 20); // 100 fps: the sink keeps up, write 3 fails
 		Rig rig(script, 3);
 		FrameLoop loop(rig.camera, rig.pipeline, rig.sink, rig.clock);
 		FrameLoopSettings settings;

@@ -177,16 +177,24 @@ TEST(MoodcamCli, UnwritableOutput)
 
 TEST(MoodcamCli, StopsCleanlyOnSigintAndSigterm)
 {
-	// As fast as it goes (SIGTERM, SIGINT), and paced like a live camera (SIGTERM).
+	// As fast as it goes (SIGTERM, SIGINT), and a still image paced like a live camera (SIGTERM).
+	// Under the emulator everything, exit included, runs several times slower: 3 s there.
+	const char *wrapper = std::getenv("MOODCAM_EXEC_WRAPPER");
+	const long limitMs = wrapper && *wrapper ? 3000 : 1000;
 	for (auto [sig, realtime] : { std::pair { SIGTERM, false }, std::pair { SIGINT, false }, std::pair { SIGTERM, true } }) {
 		SCOPED_TRACE("signal " + std::to_string(sig) + (realtime ? ", realtime" : ""));
 		TempDir dir;
-		const std::string config = realtime ? writeFile(dir, "live.toml", "[input]\nrealtime = true\n") : kShippedConfig;
-		Child child({ binPath("moodcam"), "--config", config, "--input", "test-pattern", "--size", "320x240", "--output",
-			      dir / "out.mp4", "--stats" },
+		std::string config = kShippedConfig, input = "test-pattern";
+		if (realtime) {
+			config = writeFile(dir, "live.toml", "[input]\nrealtime = true\n");
+			input = dir / "still.png";
+			ASSERT_TRUE(cv::imwrite(input, noiseImage(320, 240, 4)));
+		}
+		Child child({ binPath("moodcam"), "--config", config, "--input", input, "--size", "320x240", "--output", dir / "out.mp4",
+			      "--stats" },
 			    dir / "out.txt", dir / "err.txt");
-		// Wait until frames flow (the output line is logged just before the loop starts).
-		for (int i = 0; i < 1000 && readFile(dir / "err.txt").find("output:") == std::string::npos; ++i)
+		// Wait until frames flow ("running" is logged just before the loop starts).
+		for (int i = 0; i < 1000 && readFile(dir / "err.txt").find("moodcam: running") == std::string::npos; ++i)
 			std::this_thread::sleep_for(std::chrono::milliseconds(10));
 		std::this_thread::sleep_for(std::chrono::milliseconds(300));
 		const auto sent = std::chrono::steady_clock::now();
@@ -194,7 +202,7 @@ TEST(MoodcamCli, StopsCleanlyOnSigintAndSigterm)
 		ProcessResult r;
 		ASSERT_TRUE(child.wait(std::chrono::seconds(5), r)) << "still running 5 s after signal " << sig;
 		const auto stopMs = std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - sent).count();
-		EXPECT_LT(stopMs, 1000) << "signal " << sig;
+		EXPECT_LT(stopMs, limitMs);
 		EXPECT_EQ(r.exitCode, 0) << r.err;
 		EXPECT_NE(r.err.find("stopped by signal"), std::string::npos) << r.err;
 		// The video was finalised: it opens and holds the frames the stats say were written.

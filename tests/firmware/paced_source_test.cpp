@@ -60,6 +60,8 @@ TEST(PacedSource, InterruptEndsAWait)
 	ASSERT_TRUE(paced.open().isOk());
 	OwnedImage f(PixelFormat::Bgr888, 32, 16);
 	ASSERT_EQ(paced.read(f.view()), ReadResult::Frame);
+	const std::int64_t before = clock.nowNs();
 	paced.interrupt();
 	EXPECT_EQ(paced.read(f.view()), ReadResult::End);
+	EXPECT_EQ(clock.nowNs(), before) << "the wait for the next frame (1 s away) must end at once";
 }

@@ -63,4 +63,11 @@ TEST(OwnedImage, MovingKeepsThePixelsAndTheView)
 	EXPECT_EQ(b.view().planes[0], pixels);
 	EXPECT_EQ(b.view().planes[1], pixels + 32);
 	EXPECT_EQ(b.view().planes[0][0], 42);
+	EXPECT_TRUE(a.view().empty()) << "the moved-from image must not point at b's pixels";
+
+	OwnedImage c(PixelFormat::Bgr888, 2, 2);
+	c = std::move(b);
+	EXPECT_EQ(c.view().planes[0], pixels);
+	EXPECT_TRUE(b.view().empty());
+	EXPECT_EQ(c.view().format, PixelFormat::Nv12);
 }

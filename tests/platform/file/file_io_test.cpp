@@ -85,6 +85,34 @@ TEST(FileIo, VideoFileWritesAndReadsBackEveryFrame)
 	EXPECT_EQ(n, 12);
 }
 
+TEST(FileIo, EveryVideoContainerRoundTripsItsFrameCount)
+{
+	// The sink checks the frame count on close and the source checks it at the end: neither may
+	// call a good file of any accepted container short.
+	for (const char *ext : { ".mp4", ".avi", ".mkv", ".mov" }) {
+		SCOPED_TRACE(ext);
+		TempDir dir;
+		const std::string path = dir / (std::string("clip") + ext);
+		auto sink = makeVideoFileSink(path, "mp4v");
+		ASSERT_TRUE(sink->open({ 64, 48, 30 }).isOk());
+		OwnedImage frame(PixelFormat::Bgr888, 64, 48);
+		for (int i = 0; i < 17; ++i) {
+			matOf(frame).setTo(cv::Scalar(i * 10, 50, 90));
+			ASSERT_TRUE(sink->write(frame.view()));
+		}
+		const Status closed = sink->close();
+		ASSERT_TRUE(closed.isOk()) << closed.message();
+		auto source = makeVideoFileSource(path, {});
+		ASSERT_TRUE(source->open().isOk());
+		int n = 0;
+		ReadResult r;
+		while ((r = source->read(frame.view())) == ReadResult::Frame)
+			++n;
+		EXPECT_EQ(r, ReadResult::End) << source->lastError();
+		EXPECT_EQ(n, 17);
+	}
+}
+
 TEST(FileIo, VideoSourceResizesToTheAskedSizeAndHonoursFrameLimit)
 {
 	TempDir dir;
