@@ -1,6 +1,7 @@
 // io/ and pipeline/: the firmware's frame loop end to end. io/ reads a real video file through
 // OpenCV/FFmpeg into a null sink (passthrough FPS); pipeline/ runs the loop on the fake camera,
 // which isolates the loop's own cost from decoding.
+#include "core/base/owned_image.hpp"
 #include "firmware/frame_loop.hpp"
 #include "platform/api/clock.hpp"
 #include "platform/fake/fake_camera.hpp"
@@ -22,6 +23,17 @@ namespace {
 
 constexpr int kClipFrames = 90;
 
+// A file-like (non-live) test-pattern camera of kClipFrames frames.
+FakeCameraScript clipScript(int w, int h)
+{
+	FakeCameraScript script;
+	script.width = w;
+	script.height = h;
+	script.live = false;
+	script.frames = kClipFrames;
+	return script;
+}
+
 // A test-pattern clip of the given size, written once per process.
 std::string clipPath(int w, int h)
 {
@@ -31,19 +43,13 @@ std::string clipPath(int w, int h)
 		return it->second;
 	const std::string path = std::filesystem::temp_directory_path() /
 				 ("moodcam-bench-" + std::to_string(getpid()) + "-" + std::to_string(w) + "x" + std::to_string(h) + ".mp4");
-	FakeCameraScript script;
-	script.width = w;
-	script.height = h;
-	script.live = false;
-	script.frames = kClipFrames;
-	FakeCamera camera(script, nullptr);
+	FakeCamera camera(clipScript(w, h), nullptr);
 	auto sink = makeVideoFileSink(path, "mp4v");
 	if (!camera.open().isOk() || !sink->open({ w, h, 30 }).isOk())
 		return {};
-	std::vector<std::uint8_t> bytes(imageBytes(PixelFormat::Bgr888, w, h));
-	const ImageView v = packedView(bytes.data(), PixelFormat::Bgr888, w, h);
-	while (camera.read(v) == ReadResult::Frame)
-		sink->write(v);
+	OwnedImage frame(PixelFormat::Bgr888, w, h);
+	while (camera.read(frame.view()) == ReadResult::Frame)
+		sink->write(frame.view());
 	(void)sink->close();
 	std::atexit([] {
 		for (auto &[size, p] : made)
@@ -90,12 +96,7 @@ void passthroughFake(benchmark::State &state)
 	const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
 	std::int64_t frames = 0;
 	for (auto _ : state) {
-		FakeCameraScript script;
-		script.width = w;
-		script.height = h;
-		script.live = false;
-		script.frames = kClipFrames;
-		FakeCamera camera(script, nullptr);
+		FakeCamera camera(clipScript(w, h), nullptr);
 		if (!camera.open().isOk()) {
 			state.SkipWithError("fake camera");
 			return;

@@ -23,6 +23,20 @@ namespace {
 
 bool same(const cv::Mat &a, const cv::Mat &b) { return a.size() == b.size() && a.type() == b.type() && cv::norm(a, b, cv::NORM_INF) == 0; }
 
+// Writes frames 0..count-1 of a 64x48 clip, each drawn by paint(frame, i).
+template <typename Paint> void writeClip(const std::string &path, const char *codec, int count, Paint paint)
+{
+	auto sink = makeVideoFileSink(path, codec);
+	ASSERT_TRUE(sink->open({ 64, 48, 25 }).isOk());
+	OwnedImage frame(PixelFormat::Bgr888, 64, 48);
+	for (int i = 0; i < count; ++i) {
+		paint(frame, i);
+		ASSERT_TRUE(sink->write(frame.view())) << sink->lastError();
+	}
+	const Status closed = sink->close();
+	ASSERT_TRUE(closed.isOk()) << closed.message();
+}
+
 void truncateFile(const std::string &path, double keep)
 {
 	const auto size = std::filesystem::file_size(path);
@@ -60,14 +74,8 @@ TEST(FileIo, VideoFileWritesAndReadsBackEveryFrame)
 {
 	TempDir dir;
 	const std::string path = dir / "clip.avi";
-	auto sink = makeVideoFileSink(path, "MJPG");
-	ASSERT_TRUE(sink->open({ 64, 48, 25 }).isOk());
+	writeClip(path, "MJPG", 12, [](OwnedImage &f, int i) { matOf(f).setTo(cv::Scalar(i * 20, 100, 200 - i * 10)); });
 	OwnedImage frame(PixelFormat::Bgr888, 64, 48);
-	for (int i = 0; i < 12; ++i) {
-		matOf(frame).setTo(cv::Scalar(i * 20, 100, 200 - i * 10));
-		ASSERT_TRUE(sink->write(frame.view())) << sink->lastError();
-	}
-	ASSERT_TRUE(sink->close().isOk());
 
 	auto source = makeVideoFileSource(path, {});
 	ASSERT_TRUE(source->open().isOk());
@@ -117,12 +125,7 @@ TEST(FileIo, VideoSourceResizesToTheAskedSizeAndHonoursFrameLimit)
 {
 	TempDir dir;
 	const std::string path = dir / "clip.avi";
-	auto sink = makeVideoFileSink(path, "MJPG");
-	ASSERT_TRUE(sink->open({ 64, 48, 25 }).isOk());
-	OwnedImage frame(PixelFormat::Bgr888, 64, 48);
-	for (int i = 0; i < 6; ++i)
-		ASSERT_TRUE(sink->write(frame.view()));
-	ASSERT_TRUE(sink->close().isOk());
+	writeClip(path, "MJPG", 6, [](OwnedImage &, int) {});
 	FileSourceOptions options;
 	options.width = 32;
 	options.height = 24;
@@ -200,14 +203,8 @@ TEST(FileIo, TruncatedVideoIsAnErrorNotAShortClip)
 {
 	TempDir dir;
 	const std::string path = dir / "clip.avi";
-	auto sink = makeVideoFileSink(path, "MJPG");
-	ASSERT_TRUE(sink->open({ 64, 48, 25 }).isOk());
+	writeClip(path, "MJPG", 30, [](OwnedImage &f, int) { cv::randu(matOf(f), 0, 255); });
 	OwnedImage frame(PixelFormat::Bgr888, 64, 48);
-	for (int i = 0; i < 30; ++i) {
-		cv::randu(matOf(frame), 0, 255);
-		ASSERT_TRUE(sink->write(frame.view()));
-	}
-	ASSERT_TRUE(sink->close().isOk());
 	truncateFile(path, 0.5);
 	auto source = makeVideoFileSource(path, {});
 	const Status st = source->open();
