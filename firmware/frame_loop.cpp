@@ -26,9 +26,9 @@ Status FrameLoop::configure(const FrameLoopSettings &settings)
 		return invalidArgument(info.description + ": frames of " + std::to_string(info.width) + "x" + std::to_string(info.height) +
 				       " are larger than " + std::to_string(kMaxFrameSide) + "x" + std::to_string(kMaxFrameSide) +
 				       " (set input.width/height or --size to scale them)");
-	// Every slot that can be out at once: capture (1) + a spare for drops (1) + in-queue +
-	// pipeline (1) + out-queue + sink (1).
-	const int slots = 2 * settings.queueDepth + 4;
+	// Every slot that can be out at once: capture (1) + in-queue + pipeline (1) + out-queue +
+	// sink (1). Drop-oldest keeps each queue within its depth, so capture always finds a slot.
+	const int slots = 2 * settings.queueDepth + 3;
 	return pool_.configure(settings.format, info.width, info.height, slots).withContext("frame pool");
 }
 
@@ -44,17 +44,15 @@ void FrameLoop::captureThread() noexcept
 {
 	std::uint64_t sequence = 0;
 	int consecutiveErrors = 0;
-	FrameLease spare = pool_.acquire(); // read target when a live source outruns the pool
 	while (!stopRequested()) {
 		if (settings_.maxFrames > 0 && static_cast<std::int64_t>(sequence) >= settings_.maxFrames)
 			break;
 		FrameLease lease = pool_.acquire();
-		const bool intoSpare = !lease;
-		if (intoSpare && !settings_.dropWhenBehind) {
-			std::this_thread::sleep_for(std::chrono::milliseconds(1)); // a non-live source waits for a slot
+		if (!lease) { // not with the pool sized above; if a stage ever holds more, wait for a slot
+			std::this_thread::sleep_for(std::chrono::milliseconds(1));
 			continue;
 		}
-		Frame &frame = intoSpare ? spare.frame() : lease.frame();
+		Frame &frame = lease.frame();
 		const std::int64_t start = clock_.nowNs();
 		const ReadResult r = source_.read(frame.image);
 		const std::int64_t end = clock_.nowNs();
@@ -80,10 +78,6 @@ void FrameLoop::captureThread() noexcept
 		newestSequence_.store(static_cast<std::int64_t>(frame.sequence), std::memory_order_relaxed);
 		if (counters_.framesIn.fetch_add(1, std::memory_order_relaxed) == 0)
 			counters_.firstCaptureNs.store(frame.captureNs, std::memory_order_relaxed);
-		if (intoSpare) {
-			counters_.dropped.fetch_add(1, std::memory_order_relaxed);
-			continue;
-		}
 		if (settings_.dropWhenBehind) {
 			counters_.dropped.fetch_add(inQueue_->pushDropOldest(std::move(lease)), std::memory_order_relaxed);
 		} else if (!inQueue_->pushWait(std::move(lease))) {

@@ -4,10 +4,10 @@
 #include "firmware/paced_source.hpp"
 #include "platform/fake/fake_camera.hpp"
 #include "platform/fake/recording_sink.hpp"
+#include "platform/file/file_names.hpp"
 #include "platform/file/file_sinks.hpp"
 #include "platform/file/file_sources.hpp"
 
-#include <algorithm>
 #include <filesystem>
 
 namespace moodcam {
@@ -17,13 +17,6 @@ namespace fs = std::filesystem;
 namespace {
 
 bool startsWith(const std::string &s, const char *prefix) { return s.rfind(prefix, 0) == 0; }
-
-std::string lowerExtension(const std::string &path)
-{
-	std::string ext = fs::path(path).extension().string();
-	std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-	return ext;
-}
 
 } // namespace
 
@@ -71,10 +64,9 @@ Result<std::unique_ptr<VideoSink>> makeSink(const OutputConfig &output)
 	std::error_code ec;
 	if (sink.back() == '/' || fs::is_directory(sink, ec))
 		return makePngSequenceSink(sink.back() == '/' ? sink : sink + "/");
-	const std::string ext = lowerExtension(sink);
-	if (sink.find('%') != std::string::npos && ext == ".png")
+	if (sink.find('%') != std::string::npos && lowerExtension(sink) == ".png")
 		return makePngSequenceSink(sink);
-	if (ext == ".mp4" || ext == ".avi" || ext == ".mkv" || ext == ".mov")
+	if (isVideoPath(sink))
 		return makeVideoFileSink(sink, output.codec);
 	return invalidArgument("output '" + sink +
 			       "': unknown kind of output; use null, a video file (.mp4, .avi, .mkv, .mov), a folder/ or frames/%06d.png");

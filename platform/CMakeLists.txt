@@ -11,6 +11,7 @@ add_library(moodcam_platform_system STATIC
 target_link_libraries(moodcam_platform_system PUBLIC moodcam_core)
 
 add_library(moodcam_platform_file STATIC
+  file/file_names.cpp
   file/file_sinks.cpp
   file/file_sources.cpp
 )

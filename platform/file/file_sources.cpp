@@ -2,6 +2,7 @@
 #include "platform/file/file_sources.hpp"
 
 #include "core/base/color_convert.hpp"
+#include "platform/file/file_names.hpp"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -22,13 +23,6 @@ namespace moodcam {
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string lowerExtension(const std::string &path)
-{
-	std::string ext = fs::path(path).extension().string();
-	std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-	return ext;
-}
 
 // "input 'x': " + why the path cannot be a file we read.
 Status checkReadableFile(const std::string &what, const std::string &path)
@@ -322,13 +316,6 @@ private:
 };
 
 } // namespace
-
-bool isImagePath(const std::string &path)
-{
-	static const char *const kExt[] = { ".png", ".jpg", ".jpeg", ".bmp", ".ppm", ".pgm", ".tif", ".tiff", ".webp" };
-	const std::string ext = lowerExtension(path);
-	return std::any_of(std::begin(kExt), std::end(kExt), [&](const char *e) { return ext == e; });
-}
 
 std::unique_ptr<CameraSource> makeVideoFileSource(const std::string &path, const FileSourceOptions &options)
 {

@@ -20,7 +20,4 @@ std::unique_ptr<CameraSource> makeVideoFileSource(const std::string &path, const
 std::unique_ptr<CameraSource> makeStillImageSource(const std::string &path, const FileSourceOptions &options);
 std::unique_ptr<CameraSource> makeImageFolderSource(const std::string &path, const FileSourceOptions &options);
 
-// True for names OpenCV reads as still images (.png, .jpg, .jpeg, .bmp, .ppm, .pgm, .tif, .tiff, .webp).
-bool isImagePath(const std::string &path);
-
 } // namespace moodcam

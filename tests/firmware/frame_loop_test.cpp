@@ -91,8 +91,9 @@ TEST(FrameLoop, SlowStageOnALiveSourceDropsFramesAndKeepsLatencyBounded)
 	runWith(true, dropped, maxAge, p99, out);
 	EXPECT_GT(dropped, 30);
 	EXPECT_GT(out, 5);
-	// Depth 2 on each side: a written frame is at most a few frames older than the newest capture.
-	EXPECT_LE(maxAge, 2 * 2 + 4);
+	// Depth 2 on each side: a written frame is never older than the frames in flight (pool of
+	// 2 * 2 + 3). That holds for both policies; what the drop policy changes is the time below.
+	EXPECT_LE(maxAge, 2 * 2 + 3);
 	EXPECT_LT(p99, 250.0);
 
 	// Without the drop policy the same run queues up: every frame is kept, and latency grows.
