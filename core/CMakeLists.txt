@@ -5,8 +5,21 @@ add_library(moodcam_core STATIC
   base/frame_pool.cpp
   base/image.cpp
   base/status.cpp
+  face/face_crop.cpp
+  face/face_tracker.cpp
+  face/landmark_estimator.cpp
+  nn/landmark_net.cpp
+  nn/model_file.cpp
+  nn/kernels/reference/reference_kernels.cpp
+  nn/kernels/neon/neon_kernels.cpp
+  nn/kernels/x86/avx2_kernels.cpp
   pipeline/duration_series.cpp
   pipeline/pipeline.cpp
 )
 target_include_directories(moodcam_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(moodcam_core PUBLIC Eigen3::Eigen)
+
+# The AVX2 kernels alone are built for AVX2; they are used only when the CPU reports it.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set_source_files_properties(nn/kernels/x86/avx2_kernels.cpp PROPERTIES COMPILE_OPTIONS "-mavx2" COMPILE_DEFINITIONS MOODCAM_NN_AVX2)
+endif()

@@ -1,4 +1,4 @@
-# platform: interfaces (api/), fakes (fake/), file I/O (file/), system services (system/).
+# platform: interfaces (api/), fakes (fake/), file I/O (file/), system services (system/), vision (OpenCV).
 add_library(moodcam_platform_fake STATIC
   fake/fake_camera.cpp
   fake/recording_sink.cpp
@@ -17,3 +17,9 @@ add_library(moodcam_platform_file STATIC
 )
 target_link_libraries(moodcam_platform_file PUBLIC moodcam_core PRIVATE ${OpenCV_LIBS})
 target_include_directories(moodcam_platform_file PRIVATE ${OpenCV_INCLUDE_DIRS})
+
+add_library(moodcam_platform_vision STATIC
+  vision/cascade_face_detector.cpp
+)
+target_link_libraries(moodcam_platform_vision PUBLIC moodcam_core PRIVATE ${OpenCV_LIBS})
+target_include_directories(moodcam_platform_vision PRIVATE ${OpenCV_INCLUDE_DIRS})

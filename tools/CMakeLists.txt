@@ -1,4 +1,51 @@
-# Host-only programs: benchmarks (later: model converter, trainer, demo maker).
+# Host-only programs: the model converter, the landmark CLI, benchmarks.
+
+# Where the converted models live. A cross build cannot run the converter, so it uses the native
+# build's models (tools/test.sh builds native first); tests that need them skip when absent.
+if(CMAKE_CROSSCOMPILING)
+  set(MOODCAM_MODEL_DIR "${PROJECT_SOURCE_DIR}/build/native/models" CACHE PATH "Folder of converted models")
+else()
+  set(MOODCAM_MODEL_DIR "${CMAKE_BINARY_DIR}/models" CACHE PATH "Folder of converted models")
+endif()
+set(MOODCAM_ASSET_DIR "${PROJECT_SOURCE_DIR}/build/assets" CACHE PATH "Folder of fetched assets (tools/setup.sh)")
+set(MOODCAM_FACE_API_DIR "${MOODCAM_ASSET_DIR}/face-api")
+set(MOODCAM_CALIBRATION_PHOTOS
+  ${MOODCAM_ASSET_DIR}/astronaut.png
+  ${MOODCAM_FACE_API_DIR}/demo/sample1.jpg ${MOODCAM_FACE_API_DIR}/demo/sample2.jpg ${MOODCAM_FACE_API_DIR}/demo/sample3.jpg
+  ${MOODCAM_FACE_API_DIR}/demo/sample4.jpg ${MOODCAM_FACE_API_DIR}/demo/sample5.jpg ${MOODCAM_FACE_API_DIR}/demo/sample6.jpg)
+set(MOODCAM_CALIBRATION_PHOTOS ${MOODCAM_CALIBRATION_PHOTOS} PARENT_SCOPE)
+set(MOODCAM_DETECTOR "/usr/share/opencv4/lbpcascades/lbpcascade_frontalface_improved.xml" CACHE FILEPATH "LBP face cascade")
+
+add_executable(moodcam-landmarks landmarks/moodcam_landmarks.cpp)
+target_link_libraries(moodcam-landmarks PRIVATE moodcam_core moodcam_platform_vision ${OpenCV_LIBS})
+target_include_directories(moodcam-landmarks PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(moodcam-landmarks PRIVATE
+  MOODCAM_DEFAULT_MODEL="${MOODCAM_MODEL_DIR}/landmarks.mcm" MOODCAM_DEFAULT_DETECTOR="${MOODCAM_DETECTOR}")
+
+if(NOT CMAKE_CROSSCOMPILING)
+  find_package(nlohmann_json 3 REQUIRED)
+  add_executable(moodcam-convert-landmarks convert/convert_landmarks.cpp)
+  target_link_libraries(moodcam-convert-landmarks PRIVATE moodcam_core moodcam_platform_vision nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+  target_include_directories(moodcam-convert-landmarks PRIVATE ${OpenCV_INCLUDE_DIRS})
+
+  add_custom_command(
+    OUTPUT ${MOODCAM_MODEL_DIR}/landmarks.mcm
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_MODEL_DIR}
+    COMMAND moodcam-convert-landmarks
+      --manifest ${MOODCAM_FACE_API_DIR}/face_landmark_68_model-weights_manifest.json
+      --weights ${MOODCAM_FACE_API_DIR}/face_landmark_68_model.bin
+      --detector ${MOODCAM_DETECTOR}
+      --out ${MOODCAM_MODEL_DIR}/landmarks.mcm
+      ${MOODCAM_CALIBRATION_PHOTOS}
+    DEPENDS moodcam-convert-landmarks
+      ${MOODCAM_FACE_API_DIR}/face_landmark_68_model-weights_manifest.json ${MOODCAM_FACE_API_DIR}/face_landmark_68_model.bin
+      ${MOODCAM_CALIBRATION_PHOTOS}
+    COMMENT "Converting the face-api landmark model"
+    VERBATIM)
+  add_custom_target(moodcam-models ALL DEPENDS ${MOODCAM_MODEL_DIR}/landmarks.mcm)
+  install(FILES ${MOODCAM_MODEL_DIR}/landmarks.mcm DESTINATION share/moodcam/models)
+endif()
+
 if(MOODCAM_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_executable(moodcam-bench bench/moodcam_bench.cpp bench/convert_bench.cpp bench/io_bench.cpp)

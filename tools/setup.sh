@@ -23,7 +23,7 @@ readonly MOODCAM_ASSETS="${MOODCAM_ASSETS:-$REPO/../shared/assets}"
 readonly APT_PACKAGES=(
     libopencv-dev libopencv-contrib-dev opencv-data libeigen3-dev libcamera-dev libgpiod-dev
     libegl-dev libgles-dev libgbm-dev libdrm-dev libsystemd-dev libgtest-dev libbenchmark-dev
-    libtomlplusplus-dev ffmpeg g++-aarch64-linux-gnu qemu-user-static mmdebstrap pkg-config cmake clang-format
+    libtomlplusplus-dev nlohmann-json3-dev ffmpeg g++-aarch64-linux-gnu qemu-user-static mmdebstrap pkg-config cmake clang-format
     ninja-build
 )
 
@@ -34,6 +34,15 @@ readonly FACEAPI_TGZ_SHA256="0d77fffeef362ef9c0939cf6c567f3a2e8e177f114fa257a327
 declare -rA FACEAPI_FILES=(
     [face_landmark_68_model.bin]="4611ef65c87d836d03d684b30eec4d195d8b219fa1dd58fc58945831c6b9299b"
     [face_landmark_68_model-weights_manifest.json]="ca4886639f86e99b39fed0c155f81b63317225773bd9616716e887b0153389c9"
+)
+# demo photos inside the tarball (under package/demo/) -> sha256: calibration and accuracy tests
+declare -rA FACEAPI_DEMO=(
+    [sample1.jpg]="8ecae4b267b2d3169e06e00c7dee97097aa2a94635d45216f7732a5f4943cb51"
+    [sample2.jpg]="7d2b60ae6f13bf30f422e04df87451081a02c83de469056f25afb44b7000c691"
+    [sample3.jpg]="8eb081c9efb14370fa94d9feab9e5fbeafd19a627491853a80c2bf67f7ffa936"
+    [sample4.jpg]="729efa5923061d40eb4ed5f267a18cc7b8ba6f852bb2757b16d8b7e4937476fc"
+    [sample5.jpg]="6d45095ebb182d8f975c0790e0e4eefd86fbb40609cf4b271776d92e12662938"
+    [sample6.jpg]="9baad80f9d5e306fb9b8c0913d44445f1e95848df317530efb03d0934c57ba87"
 )
 
 readonly SKIMAGE_PKG="python3-skimage"
@@ -123,8 +132,11 @@ step_faceapi() {
     for f in "${!FACEAPI_FILES[@]}"; do
         matches "$out/$f" "${FACEAPI_FILES[$f]}" || all=0
     done
+    for f in "${!FACEAPI_DEMO[@]}"; do
+        matches "$out/demo/$f" "${FACEAPI_DEMO[$f]}" || all=0
+    done
     if [[ $all -eq 1 ]]; then
-        say "face-api model: present (build/assets/face-api)"
+        say "face-api model and demo photos: present (build/assets/face-api)"
         return
     fi
     did_work=1
@@ -137,14 +149,17 @@ step_faceapi() {
         rm -rf "$tmp"
     fi
     verify "$tgz" "$FACEAPI_TGZ_SHA256"
-    say "face-api model: extracting ${!FACEAPI_FILES[*]}"
+    say "face-api model: extracting ${!FACEAPI_FILES[*]} ${!FACEAPI_DEMO[*]}"
     local tmp members=()
     tmp="$(mktemp -d "$DEPS/.faceapi.XXXXXX")"
     for f in "${!FACEAPI_FILES[@]}"; do members+=("package/model/$f"); done
+    for f in "${!FACEAPI_DEMO[@]}"; do members+=("package/demo/$f"); done
     tar -xzf "$tgz" -C "$tmp" "${members[@]}"
     for f in "${!FACEAPI_FILES[@]}"; do verify "$tmp/package/model/$f" "${FACEAPI_FILES[$f]}"; done
-    mkdir -p "$out"
+    for f in "${!FACEAPI_DEMO[@]}"; do verify "$tmp/package/demo/$f" "${FACEAPI_DEMO[$f]}"; done
+    mkdir -p "$out/demo"
     for f in "${!FACEAPI_FILES[@]}"; do mv -f "$tmp/package/model/$f" "$out/$f"; done
+    for f in "${!FACEAPI_DEMO[@]}"; do mv -f "$tmp/package/demo/$f" "$out/demo/$f"; done
     rm -rf "$tmp"
 }
 

@@ -156,6 +156,29 @@ void nv12ToYuyv(const ImageView &src, const ImageView &dst) noexcept
 
 } // namespace
 
+void pixelRgb(const ImageView &image, int x, int y, std::uint8_t rgb[3]) noexcept
+{
+	switch (image.format) {
+	case PixelFormat::Rgb888:
+	case PixelFormat::Bgr888: {
+		const std::uint8_t *p = image.row(0, y) + 3 * x;
+		const int ri = redIndex(image.format);
+		rgb[0] = p[ri], rgb[1] = p[1], rgb[2] = p[2 - ri];
+		return;
+	}
+	case PixelFormat::Yuyv: {
+		const std::uint8_t *p = image.row(0, y) + 4 * (x / 2);
+		yuvToRgb(p[(x & 1) * 2], p[1], p[3], rgb, 0, 2);
+		return;
+	}
+	case PixelFormat::Nv12: {
+		const std::uint8_t *uv = image.row(1, y / 2) + 2 * (x / 2);
+		yuvToRgb(image.row(0, y)[x], uv[0], uv[1], rgb, 0, 2);
+		return;
+	}
+	}
+}
+
 bool canConvert(const ImageView &src, const ImageView &dst) noexcept
 {
 	return !src.empty() && !dst.empty() && src.width == dst.width && src.height == dst.height &&

@@ -24,4 +24,7 @@ bool canConvert(const ImageView &src, const ImageView &dst) noexcept;
 // when canConvert() is false. Allocation-free.
 bool convertImage(const ImageView &src, const ImageView &dst) noexcept;
 
+// The R, G, B bytes of pixel (x, y), which must lie inside a non-empty image.
+void pixelRgb(const ImageView &image, int x, int y, std::uint8_t rgb[3]) noexcept;
+
 } // namespace moodcam
