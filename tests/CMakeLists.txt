@@ -15,11 +15,14 @@ function(moodcam_test name)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     MOODCAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    MOODCAM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+    MOODCAM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+    MOODCAM_MODEL_DIR="${MOODCAM_MODEL_DIR}"
+    MOODCAM_ASSET_DIR="${MOODCAM_ASSET_DIR}")
   gtest_discover_tests(${name}
     DISCOVERY_MODE PRE_TEST
     DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS ${ARG_LABEL} SKIP_RETURN_CODE 77 ENVIRONMENT "${ARG_ENV}")
+    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS ${ARG_LABEL} SKIP_RETURN_CODE 77 ENVIRONMENT "${ARG_ENV}"
+               SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endfunction()
 
 # Tests that start our own binaries go through the emulator in cross builds.
@@ -44,6 +47,23 @@ moodcam_test(core_pipeline_test
   SOURCES core/pipeline/duration_series_test.cpp core/pipeline/pipeline_test.cpp
   LIBS moodcam_core moodcam_platform_fake
   LABEL qemu)
+
+moodcam_test(core_nn_test
+  SOURCES core/nn/kernels_test.cpp core/nn/model_file_test.cpp
+  LIBS moodcam_core
+  LABEL qemu
+  TIMEOUT 300)
+
+# Needs the converted model (native build) and the test photos (tools/setup.sh).
+moodcam_test(landmark_accuracy_test
+  SOURCES core/face/landmark_accuracy_test.cpp
+  LIBS moodcam_core moodcam_platform_vision moodcam_opencv_baseline ${OpenCV_LIBS}
+  LABEL qemu
+  TIMEOUT 900)
+target_include_directories(landmark_accuracy_test PRIVATE ${OpenCV_INCLUDE_DIRS})
+if(TARGET moodcam-models)
+  add_dependencies(landmark_accuracy_test moodcam-models)
+endif()
 
 moodcam_test(platform_fake_test
   SOURCES platform/fake/fake_camera_test.cpp platform/fake/recording_sink_test.cpp

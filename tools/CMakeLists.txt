@@ -16,6 +16,11 @@ set(MOODCAM_CALIBRATION_PHOTOS
 set(MOODCAM_CALIBRATION_PHOTOS ${MOODCAM_CALIBRATION_PHOTOS} PARENT_SCOPE)
 set(MOODCAM_DETECTOR "/usr/share/opencv4/lbpcascades/lbpcascade_frontalface_improved.xml" CACHE FILEPATH "LBP face cascade")
 
+# OpenCV DNN form of the landmark network: the speed baseline and a cross-check of the float one.
+add_library(moodcam_opencv_baseline STATIC bench/opencv_landmark_net.cpp)
+target_link_libraries(moodcam_opencv_baseline PUBLIC moodcam_core ${OpenCV_LIBS})
+target_include_directories(moodcam_opencv_baseline PUBLIC ${OpenCV_INCLUDE_DIRS})
+
 add_executable(moodcam-landmarks landmarks/moodcam_landmarks.cpp)
 target_link_libraries(moodcam-landmarks PRIVATE moodcam_core moodcam_platform_vision ${OpenCV_LIBS})
 target_include_directories(moodcam-landmarks PRIVATE ${OpenCV_INCLUDE_DIRS})
