@@ -35,7 +35,8 @@ Result<std::unique_ptr<CascadeFaceDetector>> CascadeFaceDetector::open(const std
 	}
 	if (!loaded || d->impl_->cascade.empty())
 		return invalidArgument("face detector '" + path + "': not an OpenCV cascade file");
-	if (settings.maxWidth < 32 || settings.minFacePx < 8 || settings.scaleFactor <= 1.0 || settings.minNeighbors < 0)
+	if (!(settings.minFaceFraction > 0.0f && settings.minFaceFraction <= 1.0f) || settings.scaleFactor <= 1.0 ||
+	    settings.minNeighbors < 0)
 		return invalidArgument("face detector settings are out of range");
 	d->impl_->settings = settings;
 	return d;
@@ -43,20 +44,29 @@ Result<std::unique_ptr<CascadeFaceDetector>> CascadeFaceDetector::open(const std
 
 namespace {
 
-bool toGrey(const ImageView &f, cv::Mat &grey)
+// The searched area as a small grey image. Colour frames are shrunk before the grey conversion
+// (fewer pixels to convert); NV12 already has its grey plane.
+bool smallGrey(const ImageView &f, const cv::Rect &area, double scale, cv::Mat &grey, cv::Mat &small)
 {
+	const cv::Size size(std::max(1, static_cast<int>(area.width * scale)), std::max(1, static_cast<int>(area.height * scale)));
+	auto shrink = [&](const cv::Mat &from, cv::Mat &to) {
+		if (scale < 1.0)
+			cv::resize(from, to, size, 0, 0, cv::INTER_LINEAR);
+		else
+			from.copyTo(to);
+	};
 	switch (f.format) {
 	case PixelFormat::Bgr888:
-		cv::cvtColor(cv::Mat(f.height, f.width, CV_8UC3, f.planes[0], f.strides[0]), grey, cv::COLOR_BGR2GRAY);
-		return true;
 	case PixelFormat::Rgb888:
-		cv::cvtColor(cv::Mat(f.height, f.width, CV_8UC3, f.planes[0], f.strides[0]), grey, cv::COLOR_RGB2GRAY);
+		shrink(cv::Mat(f.height, f.width, CV_8UC3, f.planes[0], f.strides[0])(area), grey);
+		cv::cvtColor(grey, small, f.format == PixelFormat::Bgr888 ? cv::COLOR_BGR2GRAY : cv::COLOR_RGB2GRAY);
 		return true;
 	case PixelFormat::Yuyv:
 		cv::cvtColor(cv::Mat(f.height, f.width, CV_8UC2, f.planes[0], f.strides[0]), grey, cv::COLOR_YUV2GRAY_YUY2);
+		shrink(grey(area), small);
 		return true;
 	case PixelFormat::Nv12:
-		grey = cv::Mat(f.height, f.width, CV_8UC1, f.planes[0], f.strides[0]);
+		shrink(cv::Mat(f.height, f.width, CV_8UC1, f.planes[0], f.strides[0])(area), small);
 		return true;
 	}
 	return false;
@@ -70,8 +80,6 @@ int CascadeFaceDetector::detect(const ImageView &frame, const FaceBox *roi, Face
 		return 0;
 	Impl &m = *impl_;
 	try {
-		if (!toGrey(frame, m.grey))
-			return 0;
 		cv::Rect area(0, 0, frame.width, frame.height);
 		if (roi) {
 			const cv::Rect want(static_cast<int>(roi->x), static_cast<int>(roi->y), static_cast<int>(roi->w),
@@ -80,15 +88,13 @@ int CascadeFaceDetector::detect(const ImageView &frame, const FaceBox *roi, Face
 		}
 		if (area.width < 16 || area.height < 16)
 			return 0;
-		const cv::Mat region = m.grey(area);
-		const double scale = std::min(1.0, static_cast<double>(m.settings.maxWidth) / area.width);
-		if (scale < 1.0)
-			cv::resize(region, m.small, cv::Size(), scale, scale, cv::INTER_AREA);
-		else
-			region.copyTo(m.small);
-		const int minPx = m.settings.minFacePx;
+		// The smallest face searched maps to the cascade window (plus a tenth, so it is found reliably).
+		const cv::Size window = m.cascade.getOriginalWindowSize();
+		const double scale = std::min(1.0, 1.1 * window.height / (m.settings.minFaceFraction * area.height));
+		if (!smallGrey(frame, area, scale, m.grey, m.small))
+			return 0;
 		m.found.clear();
-		m.cascade.detectMultiScale(m.small, m.found, m.settings.scaleFactor, m.settings.minNeighbors, 0, cv::Size(minPx, minPx));
+		m.cascade.detectMultiScale(m.small, m.found, m.settings.scaleFactor, m.settings.minNeighbors, 0, window);
 		std::sort(m.found.begin(), m.found.end(), [](const cv::Rect &a, const cv::Rect &b) { return a.area() > b.area(); });
 		const int n = std::min<int>(maxFaces, static_cast<int>(m.found.size()));
 		for (int i = 0; i < n; ++i) {

@@ -10,10 +10,12 @@
 namespace moodcam {
 
 struct CascadeSettings {
-	int maxWidth = 480; // the grey frame (or roi) is downscaled to at most this width
-	int minFacePx = 24; // smallest face searched, in downscaled pixels
-	double scaleFactor = 1.1;
-	int minNeighbors = 4;
+	// Smallest face searched, as a fraction of the searched height. The frame is downscaled so
+	// that such a face just fills the cascade's window: a larger fraction searches faster.
+	// 0.2 suits a video call (the face is a quarter to a half of the picture); photos need less.
+	float minFaceFraction = 0.2f;
+	double scaleFactor = 1.3;
+	int minNeighbors = 3;
 };
 
 class CascadeFaceDetector final : public FaceDetector

@@ -1,5 +1,5 @@
 // moodcam-bench: every stage's benchmark in one binary. Names start with the stage:
-// io/, convert/, pipeline/ (later landmarks/, fit/, mlp/, qp/, composite/).
+// io/, convert/, pipeline/, landmarks/, detect/, track/ (later fit/, mlp/, qp/, composite/).
 #include <benchmark/benchmark.h>
 
 BENCHMARK_MAIN();

@@ -80,7 +80,10 @@ TEST_F(LandmarkAccuracy, Int8WithinOnePercentOfInterOcularDistance)
 	auto s8 = nn::LandmarkNetS8::load(*model_, nn::bestKernels());
 	ASSERT_TRUE(s8) << s8.status().message();
 	std::vector<float> input(nn::kLandmarkInputValues);
-	double sum = 0.0, worst = 0.0;
+	// All detections (a few are not faces, or faces turned too far), and the faces the tracker
+	// accepts (plausible float landmarks).
+	double sum = 0.0, sumAccepted = 0.0, worstAccepted = 0.0;
+	int accepted = 0;
 	for (const auto &face : *faces_) {
 		const FaceSquare sq = trackedSquare(*f32, face, input);
 		inputFor(face, sq, input);
@@ -95,14 +98,23 @@ TEST_F(LandmarkAccuracy, Int8WithinOnePercentOfInterOcularDistance)
 		for (int i = 0; i < kNumLandmarks; ++i)
 			err += std::hypot(lf[i].x - li[i].x, lf[i].y - li[i].y);
 		err /= kNumLandmarks * interOcularDistance(lf);
+		std::printf("  %s face at (%.0f, %.0f) %.0f px: %.3f %% of IOD, plausibility %.2f\n",
+			    face.photo.substr(face.photo.rfind('/') + 1).c_str(), face.box.x, face.box.y, face.box.w, 100 * err,
+			    landmarkPlausibility(lf, sq));
 		sum += err;
-		worst = std::max(worst, err);
+		if (landmarkPlausibility(lf, sq) >= FaceTrackerSettings {}.minConfidence) {
+			++accepted;
+			sumAccepted += err;
+			worstAccepted = std::max(worstAccepted, err);
+		}
 	}
-	const double mean = sum / static_cast<double>(faces_->size());
-	std::printf("int8 vs float over %zu faces: mean %.3f %% of IOD, worst face %.3f %%\n", faces_->size(), 100 * mean, 100 * worst);
-	RecordProperty("mean_error_percent_iod", std::to_string(100 * mean));
+	const double mean = sum / static_cast<double>(faces_->size()), meanAccepted = sumAccepted / std::max(1, accepted);
+	std::printf("int8 vs float: all %zu detections mean %.3f %% of IOD; %d accepted faces mean %.3f %%, worst %.3f %%\n",
+		    faces_->size(), 100 * mean, accepted, 100 * meanAccepted, 100 * worstAccepted);
 	EXPECT_LE(mean, 0.01);
-	EXPECT_LE(worst, 0.02);
+	EXPECT_GE(accepted, 10);
+	EXPECT_LE(meanAccepted, 0.01);
+	EXPECT_LE(worstAccepted, 0.02);
 }
 
 TEST_F(LandmarkAccuracy, EveryKernelPathIsBitExactOnRealFaces)
