@@ -65,6 +65,25 @@ if(TARGET moodcam-models)
   add_dependencies(landmark_accuracy_test moodcam-models)
 endif()
 
+moodcam_test(face_tracker_test
+  SOURCES core/face/face_tracker_test.cpp
+  LIBS moodcam_core moodcam_platform_vision ${OpenCV_LIBS}
+  LABEL qemu
+  TIMEOUT 600)
+target_include_directories(face_tracker_test PRIVATE ${OpenCV_INCLUDE_DIRS})
+
+moodcam_test(one_euro_filter_test
+  SOURCES core/face/one_euro_filter_test.cpp
+  LIBS moodcam_core
+  LABEL qemu)
+
+moodcam_test(platform_vision_test
+  SOURCES platform/vision/cascade_face_detector_test.cpp
+  LIBS moodcam_platform_vision moodcam_test_support ${OpenCV_LIBS}
+  LABEL qemu
+  TIMEOUT 300)
+target_include_directories(platform_vision_test PRIVATE ${OpenCV_INCLUDE_DIRS})
+
 moodcam_test(platform_fake_test
   SOURCES platform/fake/fake_camera_test.cpp platform/fake/recording_sink_test.cpp
   LIBS moodcam_platform_fake

@@ -19,12 +19,13 @@ Point2f mean(const Landmarks &l, int first, int last) noexcept
 	return { m.x / n, m.y / n };
 }
 
-// 1 inside [lo, hi], falling linearly to 0 over a margin of half the window on either side.
-float window(float v, float lo, float hi) noexcept
+// 1 inside [lo, hi], falling linearly to 0 over `margin` (default: half the window) on either side.
+float window(float v, float lo, float hi, float margin = -1.0f) noexcept
 {
 	if (!std::isfinite(v))
 		return 0.0f;
-	const float margin = 0.5f * (hi - lo);
+	if (margin <= 0.0f)
+		margin = 0.5f * (hi - lo);
 	if (v < lo)
 		return std::max(0.0f, 1.0f - (lo - v) / margin);
 	if (v > hi)
@@ -59,7 +60,7 @@ float landmarkPlausibility(const Landmarks &l, const FaceSquare &sq) noexcept
 	const float roll = std::atan2(u.y, u.x) * 57.2957795f;
 
 	float s = 1.0f;
-	s *= window(iod / sq.side, 0.15f, 0.6f);
+	s *= window(iod / sq.side, 0.2f, 0.6f, 0.05f);
 	s *= window(roll, -50.0f, 50.0f);
 	s *= window(nose, 0.35f, 1.3f);
 	s *= window(std::fabs(across(l[ibug::kNoseTip])), 0.0f, 0.6f);

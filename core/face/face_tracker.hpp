@@ -17,7 +17,7 @@ struct FaceTrackerSettings {
 	int maxMissedVerifications = 2; // a track the detector cannot confirm this often is dropped
 	// Smoothing in face units: coordinates are divided by the inter-ocular distance first, so the
 	// same settings hold for near and far faces.
-	OneEuroSettings smoothing { 1.5f, 4.0f, 1.0f };
+	OneEuroSettings smoothing { 0.5f, 4.0f, 2.0f };
 };
 
 // Plausibility of a 68-point shape in 0..1: the proportions and order of eyes, nose, mouth and

@@ -31,7 +31,7 @@ Result<std::unique_ptr<CascadeFaceDetector>> CascadeFaceDetector::open(const std
 	try {
 		loaded = d->impl_->cascade.load(path);
 	} catch (const cv::Exception &e) {
-		return invalidArgument("face detector '" + path + "': " + e.what());
+		return invalidArgument("face detector '" + path + "': not an OpenCV cascade file (" + e.err + ")");
 	}
 	if (!loaded || d->impl_->cascade.empty())
 		return invalidArgument("face detector '" + path + "': not an OpenCV cascade file");

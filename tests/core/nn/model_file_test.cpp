@@ -199,8 +199,9 @@ TEST(ModelFileFuzz, MutatedLandmarkModelsLoadOrExplain)
 		auto net = LandmarkNetS8::load(*m, referenceKernels());
 		auto fnet = LandmarkNetF32::load(*m);
 		(net ? loaded : refused) += 1;
-		if (!net)
+		if (!net) {
 			EXPECT_EQ(net.status().message().rfind("model 'fuzz.mcm': ", 0), 0u) << net.status().message();
+		}
 		(void)fnet;
 	}
 	EXPECT_GT(loaded + refused, 0);
