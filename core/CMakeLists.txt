@@ -6,6 +6,7 @@ add_library(moodcam_core STATIC
   base/image.cpp
   base/status.cpp
   face/face_crop.cpp
+  face/face_stage.cpp
   face/face_tracker.cpp
   face/landmark_estimator.cpp
   nn/landmark_net.cpp

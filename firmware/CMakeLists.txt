@@ -4,6 +4,7 @@ find_package(Threads REQUIRED)
 add_library(moodcam_firmware STATIC
   app.cpp
   config.cpp
+  face_models.cpp
   frame_loop.cpp
   options.cpp
   paced_source.cpp
@@ -11,7 +12,7 @@ add_library(moodcam_firmware STATIC
   stats_report.cpp
 )
 target_link_libraries(moodcam_firmware
-  PUBLIC moodcam_core moodcam_platform_fake moodcam_platform_file moodcam_platform_system Threads::Threads
+  PUBLIC moodcam_core moodcam_platform_fake moodcam_platform_file moodcam_platform_system moodcam_platform_vision Threads::Threads
   PRIVATE PkgConfig::TOMLPP)
 
 add_executable(moodcam main.cpp)

@@ -3,6 +3,7 @@
 #include "firmware/app.hpp"
 
 #include "firmware/config.hpp"
+#include "firmware/face_models.hpp"
 #include "firmware/frame_loop.hpp"
 #include "firmware/options.hpp"
 #include "firmware/platform_factory.hpp"
@@ -47,6 +48,8 @@ int fail(int code, const Status &status)
 	return code;
 }
 
+void warn(const std::string &text) { std::fprintf(stderr, "moodcam: warning: %s\n", text.c_str()); }
+
 void info(const Config &cfg, const std::string &text)
 {
 	if (cfg.log.level >= LogLevel::Info)
@@ -73,6 +76,10 @@ Status applyOverrides(const Options &o, Config &cfg)
 		cfg.input.frames = *o.frames;
 	if (o.expression)
 		MOODCAM_TRY(setExpression("--expression", *o.expression, cfg));
+	if (o.modelDir) {
+		for (std::string *file : { &cfg.models.landmarks, &cfg.models.faceModel, &cfg.models.expressionMaps })
+			*file = (std::filesystem::path(*o.modelDir) / std::filesystem::path(*file).filename()).string();
+	}
 	if (o.size) {
 		MOODCAM_TRY(checkFrameSize("--size", o.size->first, o.size->second));
 		cfg.input.width = o.size->first;
@@ -124,8 +131,14 @@ int runApp(const std::vector<std::string> &args)
 	if (!sink)
 		return fail(kExitOutput, sink.status());
 
-	// Passthrough: the stage list is empty until the face stages are added here.
+	// A missing or broken model turns the effect off, never the camera: frames pass through.
 	Pipeline pipeline;
+	if (auto face = makeFaceStage(cfg.models); face) {
+		if (Status s = pipeline.addStage(std::move(face.value())); !s)
+			return fail(kExitUsage, s);
+	} else {
+		warn(face.status().message() + "; frames pass through unchanged");
+	}
 	FrameLoop loop(*source.value(), pipeline, *sink.value(), clock);
 	FrameLoopSettings loopSettings;
 	loopSettings.queueDepth = cfg.pipeline.queueDepth;

@@ -8,13 +8,14 @@ namespace moodcam {
 const char *usageText() noexcept
 {
 	return "usage: moodcam [--config FILE] [--input SOURCE] [--output SINK] [--frames N]\n"
-	       "               [--expression NAME] [--size WxH] [--stats] [--help] [--version]\n"
+	       "               [--expression NAME] [--size WxH] [--model-dir DIR] [--stats] [--help] [--version]\n"
 	       "  --config FILE      settings (TOML); default /etc/moodcam/moodcam.toml if it exists\n"
 	       "  --input SOURCE     video file, image, folder of images, or test-pattern\n"
 	       "  --output SINK      null, video file (.mp4 .avi .mkv .mov), folder/ or frames/%06d.png\n"
 	       "  --frames N         stop after N frames (0: all)\n"
 	       "  --expression NAME  neutral, happy, sad, angry, surprised, disgusted, fearful\n"
 	       "  --size WxH         frame size of the pipeline; 0x0 keeps the input's size\n"
+	       "  --model-dir DIR    read the model files named in [models] from DIR instead\n"
 	       "  --stats            at exit, print one JSON object with frame counts, FPS and per-stage times\n";
 }
 
@@ -64,6 +65,11 @@ Result<Options> parseOptions(const std::vector<std::string> &args)
 		} else if (flag == "--output") {
 			MOODCAM_TRY(takeValue());
 			o.output = value;
+		} else if (flag == "--model-dir") {
+			MOODCAM_TRY(takeValue());
+			if (value.empty())
+				return invalidArgument("--model-dir '': must name a folder");
+			o.modelDir = value;
 		} else if (flag == "--expression") {
 			MOODCAM_TRY(takeValue());
 			o.expression = value;

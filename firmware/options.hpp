@@ -17,6 +17,7 @@ struct Options {
 	std::optional<std::int64_t> frames;
 	std::optional<std::string> expression;
 	std::optional<std::pair<int, int>> size;
+	std::optional<std::string> modelDir; // replaces the folder of every [models] file but the detector
 	bool stats = false;
 	bool help = false;
 	bool version = false;

@@ -14,11 +14,16 @@ std::string number(double v)
 	return buf;
 }
 
-std::string timing(const DurationSeries &series)
+std::string timing(const DurationSeries &series, const Stage *stage = nullptr)
 {
 	const DurationSummary s = series.summarize();
-	return "{\"count\":" + std::to_string(s.count) + ",\"median_ms\":" + number(s.medianMs) + ",\"p99_ms\":" + number(s.p99Ms) +
-	       ",\"max_ms\":" + number(s.maxMs) + "}";
+	std::string j = "{\"count\":" + std::to_string(s.count) + ",\"median_ms\":" + number(s.medianMs) +
+			",\"p99_ms\":" + number(s.p99Ms) + ",\"max_ms\":" + number(s.maxMs);
+	StageCounter counters[8];
+	const int n = stage ? stage->counters(counters, 8) : 0;
+	for (int i = 0; i < n; ++i)
+		j += ",\"" + std::string(counters[i].name) + "\":" + std::to_string(counters[i].value);
+	return j + "}";
 }
 
 } // namespace
@@ -39,7 +44,7 @@ std::string statsJson(const FrameLoop &loop)
 	j += ",\"stages\":{\"capture\":" + timing(loop.captureTimes());
 	const Pipeline &p = loop.pipeline();
 	for (std::size_t i = 0; i < p.stageCount(); ++i)
-		j += ",\"" + std::string(p.stageName(i)) + "\":" + timing(p.stageTimes(i));
+		j += ",\"" + std::string(p.stageName(i)) + "\":" + timing(p.stageTimes(i), &p.stage(i));
 	j += ",\"output\":" + timing(loop.outputTimes()) + "}";
 	j += "}";
 	return j;

@@ -84,6 +84,15 @@ moodcam_test(platform_vision_test
   TIMEOUT 300)
 target_include_directories(platform_vision_test PRIVATE ${OpenCV_INCLUDE_DIRS})
 
+moodcam_test(moodcam_landmarks_cli_test
+  SOURCES tools/moodcam_landmarks_cli_test.cpp
+  LIBS moodcam_core moodcam_test_support ${OpenCV_LIBS}
+  LABEL qemu
+  TIMEOUT 300
+  ENV "${MOODCAM_CHILD_ENV}")
+target_include_directories(moodcam_landmarks_cli_test PRIVATE ${OpenCV_INCLUDE_DIRS})
+add_dependencies(moodcam_landmarks_cli_test moodcam-landmarks)
+
 moodcam_test(platform_fake_test
   SOURCES platform/fake/fake_camera_test.cpp platform/fake/recording_sink_test.cpp
   LIBS moodcam_platform_fake

@@ -6,9 +6,9 @@ cd "$(dirname "$(readlink -f "${BASH_SOURCE[0]}")")/.."
 
 bash tools/setup.sh
 cmake --preset native >/dev/null
-cmake --build --preset native --target moodcam
+cmake --build --preset native --target moodcam moodcam-models
 mkdir -p build/demo
-build/native/bin/moodcam --config config/moodcam.toml \
+build/native/bin/moodcam --config config/moodcam.toml --model-dir build/native/models \
     --input build/assets/demo/astronaut.mp4 \
     --output build/demo/astronaut-moodcam.mp4 \
     --expression "${MOODCAM_DEMO_EXPRESSION:-happy}" --stats

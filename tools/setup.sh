@@ -191,11 +191,13 @@ step_astronaut() {
 }
 
 # --- d. demo clip -----------------------------------------------------------------------------------
-# 1280x720, 30 FPS, 150 frames: the photo scaled to 720x720 in the centre over a blurred, stretched copy
-# of itself, swaying like a head: rotation 2.5 deg (period 2.6 s), x +-15 px (3.0 s), y +-6 px (2.2 s).
+# 1280x720, 30 FPS, 150 frames, framed like a video call: the photo's head and shoulders (400x300 at
+# 60,0) scaled to 960x720 in the centre over a blurred, stretched copy of the photo, swaying like a
+# head: rotation 2.5 deg (period 2.6 s), x +-15 px (3.0 s), y +-6 px (2.2 s).
+readonly DEMO_RECIPE="call-framing-2"
 step_demo() {
-    local png="$ASSETS_OUT/astronaut.png" mp4="$ASSETS_OUT/demo/astronaut.mp4"
-    if [[ -f "$mp4" && "$mp4" -nt "$png" ]]; then
+    local png="$ASSETS_OUT/astronaut.png" mp4="$ASSETS_OUT/demo/astronaut.mp4" stamp="$ASSETS_OUT/demo/.recipe"
+    if [[ -f "$mp4" && "$mp4" -nt "$png" && "$(cat "$stamp" 2>/dev/null)" == "$DEMO_RECIPE" ]]; then
         say "demo clip: present (build/assets/demo/astronaut.mp4)"
         return
     fi
@@ -212,8 +214,8 @@ step_demo() {
     local graph
     graph="[0:v]split=2[bgsrc][fgsrc];"
     graph+="[bgsrc]scale=1280:720,boxblur=luma_radius=40:luma_power=3[bg];"
-    graph+="[fgsrc]scale=720:720,format=rgba,rotate=a='2.5*PI/180*sin(2*PI*t/2.6)':c=none:ow=iw:oh=ih[fg];"
-    graph+="[bg][fg]overlay=x='280+15*sin(2*PI*t/3.0)':y='6*sin(2*PI*t/2.2+1.0)',format=yuv420p[out]"
+    graph+="[fgsrc]crop=400:300:60:0,scale=960:720,format=rgba,rotate=a='2.5*PI/180*sin(2*PI*t/2.6)':c=none:ow=iw:oh=ih[fg];"
+    graph+="[bg][fg]overlay=x='160+15*sin(2*PI*t/3.0)':y='6*sin(2*PI*t/2.2+1.0)',format=yuv420p[out]"
     local tmp="$mp4.tmp.mp4"
     ffmpeg -hide_banner -loglevel error -nostdin -y -loop 1 -framerate 30 -i "$png" \
         -filter_complex "$graph" -map '[out]' -frames:v 150 -r 30 "${codec[@]}" -an \
@@ -224,6 +226,7 @@ step_demo() {
         -of csv=p=0 "$tmp")"
     [[ "$probe" == "1280,720,30/1,150" ]] || { rm -f "$tmp"; die "demo clip has '$probe', expected '1280,720,30/1,150' (width,height,fps,frames)"; }
     mv -f "$tmp" "$mp4"
+    echo "$DEMO_RECIPE" > "$stamp"
 }
 
 # --- e. arm64 sysroot -------------------------------------------------------------------------------

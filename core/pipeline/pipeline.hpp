@@ -25,6 +25,7 @@ public:
 
 	std::size_t stageCount() const noexcept { return stages_.size(); }
 	const char *stageName(std::size_t i) const noexcept { return stages_[i]->name(); }
+	const Stage &stage(std::size_t i) const noexcept { return *stages_[i]; }
 	const DurationSeries &stageTimes(std::size_t i) const noexcept { return times_[i]; }
 
 private:

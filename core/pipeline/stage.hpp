@@ -4,6 +4,9 @@
 #include "core/base/expression.hpp"
 #include "core/base/frame_pool.hpp"
 #include "core/base/status.hpp"
+#include "core/face/face_types.hpp"
+
+#include <cstdint>
 
 namespace moodcam {
 
@@ -22,6 +25,13 @@ struct PipelineSettings {
 struct FrameContext {
 	Frame *frame = nullptr;
 	bool effectApplied = false; // false: the original frame goes out unchanged
+	FaceResult face; // the "landmarks" stage's result
+};
+
+// A stage's own count for stats and health ("faces": 140).
+struct StageCounter {
+	const char *name = "";
+	std::int64_t value = 0;
 };
 
 class Stage
@@ -34,6 +44,12 @@ public:
 	virtual Status configure(const PipelineSettings &settings) = 0;
 	// No heap, no locks, no syscalls, bounded loops.
 	virtual void process(FrameContext &ctx) noexcept = 0;
+	// Writes up to max counters; read from another thread, so values are snapshots.
+	virtual int counters(StageCounter *out, int max) const noexcept
+	{
+		(void)out, (void)max;
+		return 0;
+	}
 };
 
 } // namespace moodcam

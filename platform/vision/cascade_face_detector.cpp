@@ -90,7 +90,8 @@ int CascadeFaceDetector::detect(const ImageView &frame, const FaceBox *roi, Face
 			return 0;
 		// The smallest face searched maps to the cascade window (plus a tenth, so it is found reliably).
 		const cv::Size window = m.cascade.getOriginalWindowSize();
-		const double scale = std::min(1.0, 1.1 * window.height / (m.settings.minFaceFraction * area.height));
+		const float fraction = roi ? m.settings.roiMinFaceFraction : m.settings.minFaceFraction;
+		const double scale = std::min(1.0, 1.1 * window.height / (fraction * area.height));
 		if (!smallGrey(frame, area, scale, m.grey, m.small))
 			return 0;
 		m.found.clear();

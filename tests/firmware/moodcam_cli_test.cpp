@@ -261,6 +261,43 @@ TEST(MoodcamCli, DemoClipPassesThroughWithEveryFrame)
 	EXPECT_EQ(n, 150);
 }
 
+TEST(MoodcamCli, DemoClipTracksTheFaceInEveryFrame)
+{
+	const std::string demo = MOODCAM_SOURCE_DIR "/build/assets/demo/astronaut.mp4";
+	if (!std::filesystem::exists(demo) || !std::filesystem::exists(MOODCAM_MODEL_DIR "/landmarks.mcm"))
+		GTEST_SKIP() << "needs the demo clip (tools/setup.sh) and the converted model (native build)";
+	const char *wrapper = std::getenv("MOODCAM_EXEC_WRAPPER");
+	if (wrapper && *wrapper)
+		GTEST_SKIP() << "decoding 150 HD frames under the emulator takes too long; the native run covers it";
+	const ProcessResult r = runMoodcam({ "--input", demo, "--output", "null", "--model-dir", MOODCAM_MODEL_DIR, "--stats" });
+	ASSERT_EQ(r.exitCode, 0) << r.err;
+	EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+	// One detection on the first frame, then tracked to the end.
+	EXPECT_NE(r.out.find("\"faces\":150,\"detector_runs\":1}"), std::string::npos) << r.out;
+}
+
+TEST(MoodcamCli, MissingOrCorruptModelPassesFramesThroughWithAWarning)
+{
+	TempDir dir;
+	const ProcessResult missing =
+		runMoodcam({ "--frames", "3", "--size", "64x48", "--model-dir", dir / "none", "--output", dir / "a/", "--stats" });
+	ASSERT_EQ(missing.exitCode, 0) << missing.err;
+	EXPECT_NE(missing.err.find("warning: landmarks off: model '" + (dir / "none/landmarks.mcm") + "': cannot open"), std::string::npos)
+		<< missing.err;
+	EXPECT_NE(missing.err.find("frames pass through unchanged"), std::string::npos);
+	EXPECT_NE(missing.out.find("\"frames_out\":3,"), std::string::npos) << missing.out;
+	EXPECT_EQ(missing.out.find("\"landmarks\""), std::string::npos) << missing.out;
+
+	std::filesystem::create_directories(dir / "bad");
+	std::ofstream(dir / "bad/landmarks.mcm") << "MCM1 but then nothing sensible follows here at all";
+	const ProcessResult corrupt =
+		runMoodcam({ "--frames", "3", "--size", "64x48", "--model-dir", dir / "bad", "--output", dir / "b/" });
+	ASSERT_EQ(corrupt.exitCode, 0) << corrupt.err;
+	EXPECT_NE(corrupt.err.find("model '" + (dir / "bad/landmarks.mcm") + "': header checksum mismatch"), std::string::npos)
+		<< corrupt.err;
+	EXPECT_TRUE(std::filesystem::exists(dir / "b/frame_000002.png"));
+}
+
 TEST(MoodcamCli, HelpAndVersion)
 {
 	const ProcessResult h = runMoodcam({ "--help" });

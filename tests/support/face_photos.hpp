@@ -48,7 +48,7 @@ struct PhotoFace {
 inline std::vector<PhotoFace> detectPhotoFaces()
 {
 	std::vector<PhotoFace> faces;
-	auto detector = CascadeFaceDetector::open(kDetectorPath, CascadeSettings { 0.03f, 1.1, 4 });
+	auto detector = CascadeFaceDetector::open(kDetectorPath, CascadeSettings { 0.03f, 0.4f, 1.1, 4 });
 	if (!detector)
 		return faces;
 	for (const std::string &path : facePhotoPaths()) {

@@ -33,7 +33,7 @@ const Assets *assets()
 		Assets a;
 		auto m = nn::ModelFile::readFile(kModel);
 		a.photo = cv::imread(kPhoto, cv::IMREAD_COLOR);
-		auto d = CascadeFaceDetector::open(kDetector, CascadeSettings { 0.03f, 1.1, 4 }); // a photo, not a call
+		auto d = CascadeFaceDetector::open(kDetector, CascadeSettings { 0.03f, 0.4f, 1.1, 4 }); // a photo, not a call
 		if (!m || a.photo.empty() || !d)
 			return a;
 		FaceBox box;

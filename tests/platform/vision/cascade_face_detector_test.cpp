@@ -28,7 +28,7 @@ TEST(CascadeFaceDetector, RefusesMissingAndBogusFiles)
 	const std::string garbage = dir.path() + "/garbage.xml";
 	std::ofstream(garbage) << "\x01\x02 not xml at all";
 	EXPECT_FALSE(CascadeFaceDetector::open(garbage));
-	EXPECT_FALSE(CascadeFaceDetector::open(test::kDetectorPath, CascadeSettings { 0.0f, 1.2, 3 }));
+	EXPECT_FALSE(CascadeFaceDetector::open(test::kDetectorPath, CascadeSettings { 0.0f, 0.4f, 1.2, 3 }));
 }
 
 class CascadeOnAstronaut : public ::testing::Test
