@@ -14,6 +14,8 @@ struct PathCase {
 	const KernelSet *(*get)();
 };
 
+void PrintTo(const PathCase &p, std::ostream *os) { *os << p.name; }
+
 const PathCase kPaths[] = { { "avx2", &avx2Kernels }, { "neon", &neonKernels } };
 
 class KernelPathTest : public ::testing::TestWithParam<PathCase>
