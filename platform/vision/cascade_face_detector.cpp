@@ -88,10 +88,10 @@ int CascadeFaceDetector::detect(const ImageView &frame, const FaceBox *roi, Face
 		}
 		if (area.width < 16 || area.height < 16)
 			return 0;
-		// The smallest face searched maps to the cascade window (plus a tenth, so it is found reliably).
+		// The smallest face searched maps to the cascade window.
 		const cv::Size window = m.cascade.getOriginalWindowSize();
 		const float fraction = roi ? m.settings.roiMinFaceFraction : m.settings.minFaceFraction;
-		const double scale = std::min(1.0, 1.1 * window.height / (fraction * area.height));
+		const double scale = std::min(1.0, window.height / (static_cast<double>(fraction) * area.height));
 		if (!smallGrey(frame, area, scale, m.grey, m.small))
 			return 0;
 		m.found.clear();

@@ -15,7 +15,7 @@ struct CascadeSettings {
 	// 0.2 suits a video call (the face is a quarter to a half of the picture); photos need less.
 	float minFaceFraction = 0.2f;
 	// The same within a search region (a tracker's re-check, where the face fills most of it).
-	float roiMinFaceFraction = 0.4f;
+	float roiMinFaceFraction = 0.3f;
 	double scaleFactor = 1.3;
 	int minNeighbors = 3;
 };

@@ -6,6 +6,7 @@
 #include "platform/vision/cascade_face_detector.hpp"
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <filesystem>
 #include <string>
@@ -48,11 +49,13 @@ struct PhotoFace {
 inline std::vector<PhotoFace> detectPhotoFaces()
 {
 	std::vector<PhotoFace> faces;
-	auto detector = CascadeFaceDetector::open(kDetectorPath, CascadeSettings { 0.03f, 0.4f, 1.1, 4 });
+	auto detector = CascadeFaceDetector::open(kDetectorPath, CascadeSettings { 0.03f, 0.3f, 1.1, 4 });
 	if (!detector)
 		return faces;
 	for (const std::string &path : facePhotoPaths()) {
 		cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
+		if (img.cols > 960) // the demo photos are 1920 wide; half size keeps every face above 60 px
+			cv::resize(img, img, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
 		FaceBox boxes[16];
 		const int n = (*detector)->detect(packedView(img.data, PixelFormat::Bgr888, img.cols, img.rows), nullptr, boxes, 16);
 		for (int i = 0; i < n; ++i)

@@ -33,7 +33,7 @@ const Assets *assets()
 		Assets a;
 		auto m = nn::ModelFile::readFile(kModel);
 		a.photo = cv::imread(kPhoto, cv::IMREAD_COLOR);
-		auto d = CascadeFaceDetector::open(kDetector, CascadeSettings { 0.03f, 0.4f, 1.1, 4 }); // a photo, not a call
+		auto d = CascadeFaceDetector::open(kDetector, CascadeSettings { 0.03f, 0.3f, 1.1, 4 }); // a photo, not a call
 		if (!m || a.photo.empty() || !d)
 			return a;
 		FaceBox box;
@@ -132,7 +132,8 @@ void openCvNetwork(benchmark::State &state)
 // picture's height), scaled to fill a frame of the given size.
 cv::Mat frameOf(const Assets &a, int w, int h)
 {
-	const cv::Rect call(60, 0, 400, 300); // 4:3 head-and-shoulders crop of the 512×512 photo
+	// Head and shoulders of the 512×512 photo at the frame's aspect ratio (400 wide).
+	const cv::Rect call(60, 0, 400, 400 * h / w);
 	cv::Mat frame;
 	cv::resize(a.photo(call), frame, cv::Size(w, h), 0, 0, cv::INTER_AREA);
 	return frame;

@@ -189,7 +189,7 @@ void addScale(ModelFile &m, const std::string &name, float s) { check(m.add(name
 
 ActivationRanges calibrate(LandmarkNetF32 &net, const Args &a, int &faces)
 {
-	auto detector = CascadeFaceDetector::open(a.detector, CascadeSettings { 0.03f, 0.4f, 1.1, 4 });
+	auto detector = CascadeFaceDetector::open(a.detector, CascadeSettings { 0.03f, 0.3f, 1.1, 4 });
 	check(detector.status());
 	ActivationRanges ranges;
 	std::vector<float> rgb(kLandmarkInputValues);

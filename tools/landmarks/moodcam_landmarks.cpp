@@ -124,7 +124,7 @@ int main(int argc, char **argv)
 		std::fprintf(stderr, "moodcam-landmarks: error: %s\n", estimator.status().message().c_str());
 		return 1;
 	}
-	auto detector = CascadeFaceDetector::open(a.detector, CascadeSettings { 0.03f, 0.4f, 1.1, 4 });
+	auto detector = CascadeFaceDetector::open(a.detector, CascadeSettings { 0.03f, 0.3f, 1.1, 4 });
 	if (!detector) {
 		std::fprintf(stderr, "moodcam-landmarks: error: %s\n", detector.status().message().c_str());
 		return 1;

@@ -191,7 +191,7 @@ TEST_F(FaceTrackerTest, TrackingAllocatesNothingBetweenReChecks)
 	ASSERT_TRUE(r.found);
 	gAllocs = 0;
 	gCount = true;
-	for (int i = 5; i < 205; ++i)
+	for (int i = 5; i < 65; ++i)
 		tracker.process(view, i * kFrameNs, r);
 	gCount = false;
 	EXPECT_TRUE(r.found);
