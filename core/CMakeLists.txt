@@ -9,6 +9,8 @@ add_library(moodcam_core STATIC
   face/face_stage.cpp
   face/face_tracker.cpp
   face/landmark_estimator.cpp
+  input/button_actions.cpp
+  input/button_press.cpp
   nn/landmark_net.cpp
   nn/model_file.cpp
   nn/kernels/reference/reference_kernels.cpp

@@ -3,17 +3,25 @@ find_package(Threads REQUIRED)
 
 add_library(moodcam_firmware STATIC
   app.cpp
+  button_control.cpp
   config.cpp
   face_models.cpp
   frame_loop.cpp
   options.cpp
   paced_source.cpp
   platform_factory.cpp
+  service_monitor.cpp
   stats_report.cpp
 )
 target_link_libraries(moodcam_firmware
-  PUBLIC moodcam_core moodcam_platform_fake moodcam_platform_file moodcam_platform_system moodcam_platform_vision Threads::Threads
+  PUBLIC moodcam_core moodcam_platform_fake moodcam_platform_file moodcam_platform_system moodcam_platform_vision moodcam_platform_v4l2 Threads::Threads
   PRIVATE PkgConfig::TOMLPP)
+if(TARGET moodcam_platform_gpio)
+  target_link_libraries(moodcam_firmware PUBLIC moodcam_platform_gpio)
+endif()
+if(TARGET moodcam_platform_systemd)
+  target_link_libraries(moodcam_firmware PUBLIC moodcam_platform_systemd)
+endif()
 
 add_executable(moodcam main.cpp)
 target_link_libraries(moodcam PRIVATE moodcam_firmware)

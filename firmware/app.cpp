@@ -2,11 +2,13 @@
 // the frame loop keeps the output going for live inputs and stops cleanly for files.
 #include "firmware/app.hpp"
 
+#include "firmware/button_control.hpp"
 #include "firmware/config.hpp"
 #include "firmware/face_models.hpp"
 #include "firmware/frame_loop.hpp"
 #include "firmware/options.hpp"
 #include "firmware/platform_factory.hpp"
+#include "firmware/service_monitor.hpp"
 #include "firmware/stats_report.hpp"
 #include "platform/api/clock.hpp"
 
@@ -161,13 +163,34 @@ int runApp(const std::vector<std::string> &args)
 	if (Status s = pipeline.configure(settings); !s)
 		return fail(kExitUsage, s);
 
+	// The service manager hears READY=1 once frames flow, and watchdog pings only while they do.
+	const std::unique_ptr<ServiceNotifier> notifier = makeNotifier();
+	const std::unique_ptr<HealthLog> healthLog = makeHealthLog();
+	Controls controls;
+	controls.target = cfg.effect.expression;
+	ServiceMonitor monitor(*notifier, *healthLog, loop, controls, { static_cast<double>(cfg.log.healthIntervalS), 1.0 });
+	loop.setObserver(&monitor);
+	// A box without buttons wired (no GPIO chip) is fine; a chip that is there but refuses is not.
+	auto buttons = ButtonControl::start(cfg.buttons, controls);
+	if (!buttons) {
+		if (buttons.status().code() == StatusCode::NotFound || buttons.status().code() == StatusCode::Unavailable)
+			info(cfg, "buttons off: " + buttons.status().message());
+		else
+			warn("buttons off: " + buttons.status().message());
+	}
+	healthLog->event(ServiceEvent::Started, in.description.c_str());
+
 	gLoop.store(&loop);
 	if (gStopSignal.load()) // a signal that came while we were starting up
 		loop.requestStop();
 	info(cfg, "running");
 	const Status ran = loop.run();
 	gLoop.store(nullptr);
+	if (buttons)
+		buttons.value()->stop();
+	notifier->stopping();
 	const Status closed = sink.value()->close();
+	healthLog->event(ServiceEvent::Stopped, ran ? "done" : ran.message().c_str());
 
 	if (options.stats)
 		std::printf("%s\n", statsJson(loop).c_str());

@@ -35,15 +35,15 @@ bool operator==(const Config &a, const Config &b)
 	const auto &ab = a.budgets, &bb = b.budgets;
 	return ai.source == bi.source && ai.width == bi.width && ai.height == bi.height && ai.fps == bi.fps && ai.frames == bi.frames &&
 	       ai.realtime == bi.realtime && a.output.sink == b.output.sink && a.output.codec == b.output.codec &&
-	       a.effect.expression == b.effect.expression && a.effect.intensity == b.effect.intensity &&
-	       a.effect.transitionMs == b.effect.transitionMs && a.buttons.chip == b.buttons.chip &&
-	       a.buttons.debounceMs == b.buttons.debounceMs && a.buttons.longPressMs == b.buttons.longPressMs &&
-	       a.buttons.ledLine == b.buttons.ledLine && a.buttons.map == b.buttons.map && a.models.landmarks == b.models.landmarks &&
-	       a.models.faceModel == b.models.faceModel && a.models.expressionMaps == b.models.expressionMaps &&
-	       a.models.detector == b.models.detector && a.log.level == b.log.level && a.log.healthIntervalS == b.log.healthIntervalS &&
-	       a.log.minFps == b.log.minFps && ab.frameMs == bb.frameMs && ab.detectMs == bb.detectMs && ab.landmarksMs == bb.landmarksMs &&
-	       ab.fitMs == bb.fitMs && ab.mlpUs == bb.mlpUs && ab.qpUs == bb.qpUs && ab.compositeMs == bb.compositeMs &&
-	       a.pipeline.queueDepth == b.pipeline.queueDepth;
+	       a.output.v4l2Format == b.output.v4l2Format && a.effect.expression == b.effect.expression &&
+	       a.effect.intensity == b.effect.intensity && a.effect.transitionMs == b.effect.transitionMs &&
+	       a.buttons.chip == b.buttons.chip && a.buttons.debounceMs == b.buttons.debounceMs &&
+	       a.buttons.longPressMs == b.buttons.longPressMs && a.buttons.ledLine == b.buttons.ledLine && a.buttons.map == b.buttons.map &&
+	       a.models.landmarks == b.models.landmarks && a.models.faceModel == b.models.faceModel &&
+	       a.models.expressionMaps == b.models.expressionMaps && a.models.detector == b.models.detector && a.log.level == b.log.level &&
+	       a.log.healthIntervalS == b.log.healthIntervalS && a.log.minFps == b.log.minFps && ab.frameMs == bb.frameMs &&
+	       ab.detectMs == bb.detectMs && ab.landmarksMs == bb.landmarksMs && ab.fitMs == bb.fitMs && ab.mlpUs == bb.mlpUs &&
+	       ab.qpUs == bb.qpUs && ab.compositeMs == bb.compositeMs && a.pipeline.queueDepth == b.pipeline.queueDepth;
 }
 
 namespace {
@@ -322,6 +322,16 @@ Result<Config> check(const toml::table &root, const std::string &name)
 	c.text("codec", cfg.output.codec);
 	if (c.status().isOk() && cfg.output.codec.size() != 4)
 		c.fail("output.codec = \"" + cfg.output.codec + "\": must be a four-character code such as \"mp4v\"");
+	std::string v4l2Format = pixelFormatName(cfg.output.v4l2Format);
+	c.text("v4l2_format", v4l2Format);
+	if (c.status().isOk()) {
+		if (v4l2Format == "yuyv" || v4l2Format == "YUYV")
+			cfg.output.v4l2Format = PixelFormat::Yuyv;
+		else if (v4l2Format == "nv12" || v4l2Format == "NV12")
+			cfg.output.v4l2Format = PixelFormat::Nv12;
+		else
+			c.fail("output.v4l2_format = \"" + v4l2Format + "\": must be \"yuyv\" or \"nv12\"");
+	}
 
 	c.section("effect");
 	c.choice("expression", cfg.effect.expression, parseExpressionString, expressionNameList());

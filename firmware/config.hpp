@@ -2,6 +2,7 @@
 #pragma once
 
 #include "core/base/expression.hpp"
+#include "core/base/image.hpp"
 #include "core/base/status.hpp"
 
 #include <cstdint>
@@ -21,9 +22,11 @@ struct InputConfig {
 };
 
 struct OutputConfig {
-	// "null", a video file (.mp4, .avi, .mkv, .mov), a folder ending in '/' or a "%06d.png" pattern.
+	// "null", "v4l2:/dev/videoN" (a v4l2loopback node), a video file (.mp4, .avi, .mkv, .mov), a
+	// folder ending in '/' or a "%06d.png" pattern.
 	std::string sink = "null";
 	std::string codec = "mp4v";
+	PixelFormat v4l2Format = PixelFormat::Yuyv; // what a v4l2 output sends: yuyv or nv12
 };
 
 struct EffectConfig {

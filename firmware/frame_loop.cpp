@@ -152,6 +152,8 @@ Status FrameLoop::run()
 		ctx = FrameContext {};
 		ctx.frame = &lease.frame();
 		pipeline_.process(ctx, clock_);
+		if (observer_)
+			observer_->onFrame(ctx, clock_.nowNs());
 		if (settings_.dropWhenBehind)
 			counters_.dropped.fetch_add(outQueue.pushDropOldest(std::move(lease)), std::memory_order_relaxed);
 		else if (!outQueue.pushWait(std::move(lease)))

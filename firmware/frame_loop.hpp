@@ -41,6 +41,15 @@ struct LoopCounters {
 	std::atomic<std::int64_t> lastOutputNs { 0 };
 };
 
+// Sees every frame right after the stage list, on the pipeline thread (the service watchdog and
+// health records). Must be allocation-free and quick.
+class FrameObserver
+{
+public:
+	virtual ~FrameObserver() = default;
+	virtual void onFrame(const FrameContext &ctx, std::int64_t nowNs) noexcept = 0;
+};
+
 class FrameLoop
 {
 public:
@@ -48,6 +57,9 @@ public:
 
 	// Sizes the frame pool for the source's frames. The source must be open.
 	Status configure(const FrameLoopSettings &settings);
+
+	// Optional; set before run().
+	void setObserver(FrameObserver *observer) noexcept { observer_ = observer; }
 
 	// Runs until the source ends, maxFrames, requestStop() or a fatal error. Returns that error
 	// (a read or write error, see FrameLoopSettings), or ok. Once per FrameLoop.
@@ -81,6 +93,7 @@ private:
 	std::atomic<bool> stop_ { false };
 	std::atomic<bool> failed_ { false };
 	bool ran_ = false;
+	FrameObserver *observer_ = nullptr;
 	std::atomic<std::int64_t> newestSequence_ { -1 };
 	ErrorText failure_;
 	LoopCounters counters_;

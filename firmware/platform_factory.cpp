@@ -7,6 +7,12 @@
 #include "platform/file/file_names.hpp"
 #include "platform/file/file_sinks.hpp"
 #include "platform/file/file_sources.hpp"
+#include "platform/system/health_text.hpp"
+#include "platform/v4l2/v4l2_output_sink.hpp"
+#if MOODCAM_HAVE_SYSTEMD
+#include "platform/systemd/journal_health_log.hpp"
+#include "platform/systemd/sd_notifier.hpp"
+#endif
 
 #include <filesystem>
 
@@ -57,8 +63,10 @@ Result<std::unique_ptr<CameraSource>> makeSource(const InputConfig &input, Clock
 Result<std::unique_ptr<VideoSink>> makeSink(const OutputConfig &output)
 {
 	const std::string &sink = output.sink;
-	if (startsWith(sink, "v4l2:") || sink == "hdmi")
-		return unavailable("output '" + sink + "': device back ends are not part of this build");
+	if (startsWith(sink, "v4l2:"))
+		return std::unique_ptr<VideoSink>(std::make_unique<V4l2OutputSink>(sink.substr(5), output.v4l2Format));
+	if (sink == "hdmi")
+		return unavailable("output 'hdmi': the DRM/KMS back end is not part of this build yet");
 	if (sink == "null")
 		return std::unique_ptr<VideoSink>(std::make_unique<NullSink>());
 	std::error_code ec;
@@ -70,6 +78,24 @@ Result<std::unique_ptr<VideoSink>> makeSink(const OutputConfig &output)
 		return makeVideoFileSink(sink, output.codec);
 	return invalidArgument("output '" + sink +
 			       "': unknown kind of output; use null, a video file (.mp4, .avi, .mkv, .mov), a folder/ or frames/%06d.png");
+}
+
+std::unique_ptr<ServiceNotifier> makeNotifier()
+{
+#if MOODCAM_HAVE_SYSTEMD
+	if (auto n = makeSdNotifier())
+		return n;
+#endif
+	return std::make_unique<NullNotifier>();
+}
+
+std::unique_ptr<HealthLog> makeHealthLog()
+{
+#if MOODCAM_HAVE_SYSTEMD
+	if (auto j = makeJournalHealthLog())
+		return j;
+#endif
+	return makeStderrHealthLog();
 }
 
 } // namespace moodcam

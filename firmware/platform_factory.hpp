@@ -4,6 +4,8 @@
 #include "core/base/clock.hpp"
 #include "firmware/config.hpp"
 #include "platform/api/camera_source.hpp"
+#include "platform/api/health_log.hpp"
+#include "platform/api/service_notifier.hpp"
 #include "platform/api/video_sink.hpp"
 
 #include <memory>
@@ -14,5 +16,11 @@ namespace moodcam {
 Result<std::unique_ptr<CameraSource>> makeSource(const InputConfig &input, Clock &clock);
 // The sink the config names (not yet opened).
 Result<std::unique_ptr<VideoSink>> makeSink(const OutputConfig &output);
+
+// sd_notify under systemd (NOTIFY_SOCKET set, built with libsystemd); otherwise one that does nothing.
+std::unique_ptr<ServiceNotifier> makeNotifier();
+
+// The journal when journald runs (and libsystemd is built in); otherwise stderr.
+std::unique_ptr<HealthLog> makeHealthLog();
 
 } // namespace moodcam

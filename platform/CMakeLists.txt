@@ -6,6 +6,7 @@ add_library(moodcam_platform_fake STATIC
 target_link_libraries(moodcam_platform_fake PUBLIC moodcam_core)
 
 add_library(moodcam_platform_system STATIC
+  system/health_text.cpp
   system/steady_clock.cpp
 )
 target_link_libraries(moodcam_platform_system PUBLIC moodcam_core)
@@ -23,3 +24,27 @@ add_library(moodcam_platform_vision STATIC
 )
 target_link_libraries(moodcam_platform_vision PUBLIC moodcam_core PRIVATE ${OpenCV_LIBS})
 target_include_directories(moodcam_platform_vision PRIVATE ${OpenCV_INCLUDE_DIRS})
+
+# systemd: sd_notify and the journal (MOODCAM_WITH_SYSTEMD).
+if(MOODCAM_HAVE_SYSTEMD)
+  add_library(moodcam_platform_systemd STATIC
+    systemd/journal_health_log.cpp
+    systemd/sd_notifier.cpp
+  )
+  target_link_libraries(moodcam_platform_systemd PUBLIC moodcam_platform_system PkgConfig::MOODCAM_SYSTEMD)
+  target_compile_definitions(moodcam_platform_systemd PUBLIC MOODCAM_HAVE_SYSTEMD=1)
+endif()
+
+# V4L2 (kernel headers only): the loopback output sink, through an injectable syscall layer.
+add_library(moodcam_platform_v4l2 STATIC
+  v4l2/v4l2_io.cpp
+  v4l2/v4l2_output_sink.cpp
+)
+target_link_libraries(moodcam_platform_v4l2 PUBLIC moodcam_core)
+
+# GPIO buttons through libgpiod 1.6 (MOODCAM_WITH_GPIOD).
+if(MOODCAM_HAVE_GPIOD)
+  add_library(moodcam_platform_gpio STATIC gpio/gpiod_buttons.cpp)
+  target_link_libraries(moodcam_platform_gpio PUBLIC moodcam_core PkgConfig::MOODCAM_GPIOD)
+  target_compile_definitions(moodcam_platform_gpio PUBLIC MOODCAM_HAVE_GPIOD=1)
+endif()

@@ -93,6 +93,36 @@ moodcam_test(moodcam_landmarks_cli_test
 target_include_directories(moodcam_landmarks_cli_test PRIVATE ${OpenCV_INCLUDE_DIRS})
 add_dependencies(moodcam_landmarks_cli_test moodcam-landmarks)
 
+# sd_notify through a real AF_UNIX socket (skips when built without libsystemd).
+moodcam_test(service_watchdog_test
+  SOURCES firmware/service_watchdog_test.cpp
+  LIBS moodcam_firmware
+  LABEL qemu)
+
+moodcam_test(health_check_test
+  SOURCES tools/health_check_test.cpp
+  LIBS moodcam_health_check moodcam_test_support
+  LABEL qemu
+  ENV "${MOODCAM_CHILD_ENV}")
+add_dependencies(health_check_test moodcam-health)
+
+moodcam_test(platform_v4l2_test
+  SOURCES platform/v4l2/v4l2_output_sink_test.cpp
+  LIBS moodcam_platform_v4l2
+  LABEL qemu)
+
+moodcam_test(core_input_test
+  SOURCES core/input/button_press_test.cpp core/input/button_actions_test.cpp
+  LIBS moodcam_core
+  LABEL qemu)
+
+if(TARGET moodcam_platform_gpio)
+  moodcam_test(platform_gpio_test
+    SOURCES platform/gpio/gpiod_buttons_test.cpp
+    LIBS moodcam_platform_gpio
+    LABEL qemu)
+endif()
+
 moodcam_test(platform_fake_test
   SOURCES platform/fake/fake_camera_test.cpp platform/fake/recording_sink_test.cpp
   LIBS moodcam_platform_fake
@@ -107,7 +137,7 @@ target_include_directories(platform_file_test PRIVATE ${OpenCV_INCLUDE_DIRS})
 moodcam_test(firmware_test
   SOURCES firmware/config_test.cpp firmware/options_test.cpp firmware/frame_loop_test.cpp
           firmware/platform_factory_test.cpp firmware/stats_report_test.cpp firmware/frame_queue_test.cpp
-          firmware/paced_source_test.cpp
+          firmware/paced_source_test.cpp firmware/service_monitor_test.cpp
   LIBS moodcam_firmware moodcam_test_support PkgConfig::TOMLPP
   LABEL qemu)
 
@@ -124,7 +154,7 @@ moodcam_test(moodcam_cli_test
   TIMEOUT 300
   ENV "${MOODCAM_CHILD_ENV}")
 target_include_directories(moodcam_cli_test PRIVATE ${OpenCV_INCLUDE_DIRS})
-add_dependencies(moodcam_cli_test moodcam)
+add_dependencies(moodcam_cli_test moodcam moodcam-health)
 
 # Shipped systemd units parse cleanly (host tool, not an emulated binary).
 if(NOT CMAKE_CROSSCOMPILING)

@@ -24,8 +24,16 @@ target_include_directories(moodcam_opencv_baseline PUBLIC ${OpenCV_INCLUDE_DIRS}
 add_executable(moodcam-landmarks landmarks/moodcam_landmarks.cpp)
 target_link_libraries(moodcam-landmarks PRIVATE moodcam_core moodcam_platform_vision ${OpenCV_LIBS})
 target_include_directories(moodcam-landmarks PRIVATE ${OpenCV_INCLUDE_DIRS})
+install(TARGETS moodcam-landmarks RUNTIME DESTINATION bin)
 target_compile_definitions(moodcam-landmarks PRIVATE
   MOODCAM_DEFAULT_MODEL="${MOODCAM_MODEL_DIR}/landmarks.mcm" MOODCAM_DEFAULT_DETECTOR="${MOODCAM_DETECTOR}")
+
+# moodcam-health: the verdict over the journal or a log file (runs on the box, from its timer).
+add_library(moodcam_health_check STATIC health/health_check.cpp)
+target_include_directories(moodcam_health_check PUBLIC ${PROJECT_SOURCE_DIR})
+add_executable(moodcam-health health/moodcam_health.cpp)
+target_link_libraries(moodcam-health PRIVATE moodcam_health_check moodcam_firmware)
+install(TARGETS moodcam-health RUNTIME DESTINATION bin)
 
 if(NOT CMAKE_CROSSCOMPILING)
   find_package(nlohmann_json 3 REQUIRED)
@@ -48,7 +56,6 @@ if(NOT CMAKE_CROSSCOMPILING)
     COMMENT "Converting the face-api landmark model"
     VERBATIM)
   add_custom_target(moodcam-models ALL DEPENDS ${MOODCAM_MODEL_DIR}/landmarks.mcm)
-  install(FILES ${MOODCAM_MODEL_DIR}/landmarks.mcm DESTINATION share/moodcam/models)
 endif()
 
 if(MOODCAM_BUILD_BENCH)

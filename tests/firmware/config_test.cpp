@@ -39,6 +39,7 @@ realtime = true
 [output]
 sink = "out/"
 codec = "MJPG"
+v4l2_format = "nv12"
 [effect]
 expression = "surprised"
 intensity = 0.5
@@ -68,6 +69,7 @@ queue_depth = 3
 	EXPECT_DOUBLE_EQ(c.input.fps, 25.0);
 	EXPECT_EQ(c.input.frames, 99);
 	EXPECT_TRUE(c.input.realtime);
+	EXPECT_EQ(c.output.v4l2Format, PixelFormat::Nv12);
 	EXPECT_EQ(c.output.codec, "MJPG");
 	EXPECT_EQ(c.effect.expression, Expression::Surprised);
 	EXPECT_DOUBLE_EQ(c.effect.intensity, 0.5);
@@ -154,4 +156,10 @@ TEST(Config, CommandLineChecks)
 	EXPECT_EQ(s.message().rfind("--expression 'bogus': unknown expression", 0), 0u) << s.message();
 	EXPECT_FALSE(checkFrameSize("--size", 15, 16).isOk());
 	EXPECT_TRUE(checkFrameSize("--size", 0, 0).isOk());
+}
+
+TEST(Config, V4l2FormatMustBeYuyvOrNv12)
+{
+	EXPECT_EQ(errorOf("[output]\nv4l2_format = \"rgb888\"\n"),
+		  "config 'test.toml': output.v4l2_format = \"rgb888\": must be \"yuyv\" or \"nv12\"");
 }

@@ -298,6 +298,42 @@ TEST(MoodcamCli, MissingOrCorruptModelPassesFramesThroughWithAWarning)
 	EXPECT_TRUE(std::filesystem::exists(dir / "b/frame_000002.png"));
 }
 
+TEST(MoodcamCli, HealthRecordsGoToStderrAndMoodcamHealthJudgesThem)
+{
+	TempDir dir;
+	const std::string config = dir / "h.toml";
+	std::ofstream(config) << "[input]\nsource = \"test-pattern\"\nwidth = 160\nheight = 120\nframes = 75\nrealtime = true\n"
+				 "[log]\nhealth_interval_s = 1\n";
+	const ProcessResult r = runProcess({ binPath("moodcam"), "--config", config, "--output", "null" });
+	ASSERT_EQ(r.exitCode, 0) << r.err;
+	EXPECT_NE(r.err.find("moodcam: event ts="), std::string::npos) << r.err;
+	EXPECT_NE(r.err.find(" event=started detail=\"test pattern 160x120 live\""), std::string::npos) << r.err;
+	EXPECT_NE(r.err.find(" event=ready "), std::string::npos) << r.err;
+	EXPECT_NE(r.err.find(" event=stopped detail=\"done\""), std::string::npos) << r.err;
+	int records = 0;
+	for (auto at = r.err.find("moodcam: health ts="); at != std::string::npos; at = r.err.find("moodcam: health ts=", at + 1))
+		++records;
+	EXPECT_GE(records, 2) << r.err; // 2.5 s of frames, a record each second
+	EXPECT_NE(r.err.find(" expression=neutral camera=ok"), std::string::npos) << r.err;
+
+	std::ofstream(dir / "moodcam.log") << r.err;
+	const ProcessResult verdict =
+		runProcess({ binPath("moodcam-health"), "--log", dir / "moodcam.log", "--minutes", "10", "--min-fps", "5" });
+	EXPECT_EQ(verdict.exitCode, 0) << verdict.out << verdict.err;
+	EXPECT_EQ(verdict.out.rfind("ok: ", 0), 0u) << verdict.out;
+	const ProcessResult strict =
+		runProcess({ binPath("moodcam-health"), "--log", dir / "moodcam.log", "--minutes", "10", "--min-fps", "100" });
+	EXPECT_EQ(strict.exitCode, 1);
+	EXPECT_EQ(strict.out.rfind("unhealthy: FPS fell to ", 0), 0u) << strict.out;
+}
+
+TEST(MoodcamCli, LoopbackOutputThatIsNotThereIsExitFour)
+{
+	const ProcessResult r = runMoodcam({ "--frames", "2", "--size", "64x48", "--output", "v4l2:/nonexistent/video10" });
+	EXPECT_EQ(r.exitCode, 4);
+	EXPECT_NE(r.err.find("moodcam: error: open on /nonexistent/video10: No such file or directory"), std::string::npos) << r.err;
+}
+
 TEST(MoodcamCli, HelpAndVersion)
 {
 	const ProcessResult h = runMoodcam({ "--help" });

@@ -43,3 +43,18 @@ TEST(PlatformFactory, TestPatternSourceUsesTheConfiguredSize)
 	in.source = "camera:0";
 	EXPECT_EQ(makeSource(in, clock).status().code(), StatusCode::Unavailable);
 }
+
+TEST(PlatformFactory, V4l2SinkNamesAMissingLoopbackNode)
+{
+	OutputConfig out;
+	out.sink = "v4l2:/nonexistent/video10";
+	auto sink = makeSink(out);
+	ASSERT_TRUE(sink.isOk()) << sink.status().message();
+	EXPECT_NE(sink.value()->description().find("/nonexistent/video10"), std::string::npos) << sink.value()->description();
+	const Status s = sink.value()->open({ 640, 480, 30.0 });
+	ASSERT_FALSE(s.isOk());
+	EXPECT_EQ(s.code(), StatusCode::NotFound) << s.message();
+	EXPECT_NE(s.message().find("/nonexistent/video10"), std::string::npos) << s.message();
+	out.sink = "hdmi";
+	EXPECT_EQ(makeSink(out).status().code(), StatusCode::Unavailable);
+}
