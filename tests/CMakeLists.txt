@@ -163,6 +163,12 @@ if(NOT CMAKE_CROSSCOMPILING)
   set_tests_properties(systemd.verify_units PROPERTIES TIMEOUT 60 LABELS host SKIP_RETURN_CODE 77)
 endif()
 
+# The .deb of this build (the aarch64 one is checked by tools/test.sh: host tools, cross build).
+if(NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME packaging.deb COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/packaging/check_deb.sh ${CMAKE_BINARY_DIR} amd64)
+  set_tests_properties(packaging.deb PROPERTIES TIMEOUT 300 LABELS host SKIP_RETURN_CODE 77)
+endif()
+
 # House rules on the source tree itself.
 if(NOT CMAKE_CROSSCOMPILING)
   add_test(NAME style.check_sources COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/style/check_sources.sh ${PROJECT_SOURCE_DIR})

@@ -20,3 +20,5 @@ for cpu in cortex-a72 cortex-a76; do
     echo "== aarch64 ($cpu under qemu): test"
     MOODCAM_QEMU_CPU="$cpu" ctest --preset aarch64
 done
+echo "== aarch64: Debian package"
+bash tests/packaging/check_deb.sh build/aarch64 arm64
