@@ -104,7 +104,9 @@ Status V4l2OutputSink::open(const SinkFormat &format)
 	v4l2_capability cap {};
 	if (io_.ioctl(fd.get(), VIDIOC_QUERYCAP, &cap) < 0) {
 		const int error = errno;
-		return v4l2Status("VIDIOC_QUERYCAP", path_, error, error == ENOTTY ? "'" + path_ + "' is not a V4L2 device" : "");
+		// ENOSYS: what qemu-user answers for an ioctl it cannot pass on; the kernel says ENOTTY.
+		const bool notV4l2 = error == ENOTTY || error == ENOSYS;
+		return v4l2Status("VIDIOC_QUERYCAP", path_, error, notV4l2 ? "'" + path_ + "' is not a V4L2 device" : "");
 	}
 	// A node of a multi-node driver reports the whole device in capabilities; device_caps is its own.
 	const std::uint32_t caps = (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
@@ -291,12 +293,24 @@ std::string V4l2OutputSink::description() const
 	std::string text = "v4l2 output '" + path_ + "'";
 	const std::uint32_t fourcc = v4l2PixelFormat(deviceFormat_);
 	const std::string formatName = fourcc != 0 ? fourccText(fourcc) : std::string(pixelFormatName(deviceFormat_));
-	if (fd_)
-		text += " " + sizeText(width_, height_) + " " + formatName + " @" + fpsText(fps_) + " fps";
-	else
-		text += " " + formatName + " (not open)";
-	if (!warning_.empty())
-		text += " (" + warning_ + ")";
+	// Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "literal" + std::string&&.
+	text += ' ';
+	if (fd_) {
+		text += sizeText(width_, height_);
+		text += ' ';
+		text += formatName;
+		text += " @";
+		text += fpsText(fps_);
+		text += " fps";
+	} else {
+		text += formatName;
+		text += " (not open)";
+	}
+	if (!warning_.empty()) {
+		text += " (";
+		text += warning_;
+		text += ')';
+	}
 	return text;
 }
 

@@ -693,14 +693,15 @@ TEST(V4l2Io, SystemLayerOnARegularFile)
 		ASSERT_TRUE(fd.isValid());
 		v4l2_capability cap {};
 		EXPECT_EQ(io.ioctl(fd.get(), VIDIOC_QUERYCAP, &cap), -1);
-		EXPECT_EQ(errno, ENOTTY);
+		const int error = errno;
+		EXPECT_TRUE(error == ENOTTY || error == ENOSYS) << error; // ENOSYS under qemu-user
 		EXPECT_EQ(io.write(fd.get(), "abcd", 4), 4);
 		EXPECT_EQ(fd.reset(), 0);
 		EXPECT_FALSE(fd.isValid());
 	}
 	V4l2OutputSink sink(path, PixelFormat::Yuyv);
 	const Status st = sink.open({ 64, 48, 30 });
-	EXPECT_EQ(st.message(),
-		  std::string("VIDIOC_QUERYCAP on ") + path + ": Inappropriate ioctl for device ('" + path + "' is not a V4L2 device)");
+	EXPECT_EQ(st.message().rfind(std::string("VIDIOC_QUERYCAP on ") + path + ": ", 0), 0u) << st.message();
+	EXPECT_NE(st.message().find(std::string("('") + path + "' is not a V4L2 device)"), std::string::npos) << st.message();
 	::unlink(path);
 }
