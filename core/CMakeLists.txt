@@ -5,6 +5,7 @@ add_library(moodcam_core STATIC
   base/frame_pool.cpp
   base/image.cpp
   base/status.cpp
+  camera/reconnect_policy.cpp
   face/face_crop.cpp
   face/face_stage.cpp
   face/face_tracker.cpp

@@ -10,12 +10,16 @@ add_library(moodcam_firmware STATIC
   options.cpp
   paced_source.cpp
   platform_factory.cpp
+  resilient_source.cpp
   service_monitor.cpp
   stats_report.cpp
 )
 target_link_libraries(moodcam_firmware
   PUBLIC moodcam_core moodcam_platform_fake moodcam_platform_file moodcam_platform_system moodcam_platform_vision moodcam_platform_v4l2 Threads::Threads
   PRIVATE PkgConfig::TOMLPP)
+if(TARGET moodcam_platform_libcamera)
+  target_link_libraries(moodcam_firmware PUBLIC moodcam_platform_libcamera)
+endif()
 if(TARGET moodcam_platform_gpio)
   target_link_libraries(moodcam_firmware PUBLIC moodcam_platform_gpio)
 endif()

@@ -21,6 +21,7 @@ target_include_directories(moodcam_platform_file PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 add_library(moodcam_platform_vision STATIC
   vision/cascade_face_detector.cpp
+  vision/status_card.cpp
 )
 target_link_libraries(moodcam_platform_vision PUBLIC moodcam_core PRIVATE ${OpenCV_LIBS})
 target_include_directories(moodcam_platform_vision PRIVATE ${OpenCV_INCLUDE_DIRS})
@@ -47,4 +48,11 @@ if(MOODCAM_HAVE_GPIOD)
   add_library(moodcam_platform_gpio STATIC gpio/gpiod_buttons.cpp)
   target_link_libraries(moodcam_platform_gpio PUBLIC moodcam_core PkgConfig::MOODCAM_GPIOD)
   target_compile_definitions(moodcam_platform_gpio PUBLIC MOODCAM_HAVE_GPIOD=1)
+endif()
+
+# The Pi camera through libcamera 0.0.3 (MOODCAM_WITH_LIBCAMERA).
+if(MOODCAM_HAVE_LIBCAMERA)
+  add_library(moodcam_platform_libcamera STATIC libcamera/libcamera_source.cpp)
+  target_link_libraries(moodcam_platform_libcamera PUBLIC moodcam_core PkgConfig::MOODCAM_LIBCAMERA)
+  target_compile_definitions(moodcam_platform_libcamera PUBLIC MOODCAM_HAVE_LIBCAMERA=1)
 endif()

@@ -111,6 +111,11 @@ moodcam_test(platform_v4l2_test
   LIBS moodcam_platform_v4l2
   LABEL qemu)
 
+moodcam_test(core_camera_test
+  SOURCES core/camera/reconnect_policy_test.cpp
+  LIBS moodcam_core
+  LABEL qemu)
+
 moodcam_test(core_input_test
   SOURCES core/input/button_press_test.cpp core/input/button_actions_test.cpp
   LIBS moodcam_core
@@ -121,6 +126,15 @@ if(TARGET moodcam_platform_gpio)
     SOURCES platform/gpio/gpiod_buttons_test.cpp
     LIBS moodcam_platform_gpio
     LABEL qemu)
+endif()
+
+# libcamera's CameraManager spins forever under qemu-user: host only.
+if(TARGET moodcam_platform_libcamera)
+  moodcam_test(platform_libcamera_test
+    SOURCES platform/libcamera/libcamera_source_test.cpp
+    LIBS moodcam_platform_libcamera
+    LABEL host
+    TIMEOUT 60)
 endif()
 
 moodcam_test(platform_fake_test
@@ -137,7 +151,7 @@ target_include_directories(platform_file_test PRIVATE ${OpenCV_INCLUDE_DIRS})
 moodcam_test(firmware_test
   SOURCES firmware/config_test.cpp firmware/options_test.cpp firmware/frame_loop_test.cpp
           firmware/platform_factory_test.cpp firmware/stats_report_test.cpp firmware/frame_queue_test.cpp
-          firmware/paced_source_test.cpp firmware/service_monitor_test.cpp
+          firmware/paced_source_test.cpp firmware/service_monitor_test.cpp firmware/resilient_source_test.cpp
   LIBS moodcam_firmware moodcam_test_support PkgConfig::TOMLPP
   LABEL qemu)
 
