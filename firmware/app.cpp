@@ -121,7 +121,11 @@ int runApp(const std::vector<std::string> &args)
 		return fail(kExitUsage, s);
 
 	SteadyClock clock;
-	auto source = makeSource(cfg.input, clock);
+	// The log and the controls come first: a camera reports its losses into them.
+	const std::unique_ptr<HealthLog> healthLog = makeHealthLog();
+	Controls controls;
+	controls.target = cfg.effect.expression;
+	auto source = makeSource(cfg.input, clock, { healthLog.get(), &controls.cameraLost });
 	if (!source)
 		return fail(kExitInput, source.status());
 	if (Status s = source.value()->open(); !s)
@@ -165,9 +169,6 @@ int runApp(const std::vector<std::string> &args)
 
 	// The service manager hears READY=1 once frames flow, and watchdog pings only while they do.
 	const std::unique_ptr<ServiceNotifier> notifier = makeNotifier();
-	const std::unique_ptr<HealthLog> healthLog = makeHealthLog();
-	Controls controls;
-	controls.target = cfg.effect.expression;
 	ServiceMonitor monitor(*notifier, *healthLog, loop, controls, { static_cast<double>(cfg.log.healthIntervalS), 1.0 });
 	loop.setObserver(&monitor);
 	// A box without buttons wired (no GPIO chip) is fine; a chip that is there but refuses is not.

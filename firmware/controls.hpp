@@ -1,4 +1,4 @@
-// What the buttons control: the target expression and passthrough; read from any thread.
+// What the buttons control (target expression, passthrough) and the camera's state; any thread.
 #pragma once
 
 #include "core/base/expression.hpp"
@@ -10,6 +10,7 @@ namespace moodcam {
 struct Controls {
 	std::atomic<Expression> target { Expression::Neutral };
 	std::atomic<bool> passthrough { false };
+	std::atomic<bool> cameraLost { false }; // set by the camera source while it shows the card
 };
 
 } // namespace moodcam

@@ -2,6 +2,7 @@
 #include "firmware/platform_factory.hpp"
 
 #include "firmware/paced_source.hpp"
+#include "firmware/resilient_source.hpp"
 #include "platform/fake/fake_camera.hpp"
 #include "platform/fake/recording_sink.hpp"
 #include "platform/file/file_names.hpp"
@@ -9,6 +10,10 @@
 #include "platform/file/file_sources.hpp"
 #include "platform/system/health_text.hpp"
 #include "platform/v4l2/v4l2_output_sink.hpp"
+#include "platform/vision/status_card.hpp"
+#if MOODCAM_HAVE_LIBCAMERA
+#include "platform/libcamera/libcamera_source.hpp"
+#endif
 #if MOODCAM_HAVE_SYSTEMD
 #include "platform/systemd/journal_health_log.hpp"
 #include "platform/systemd/sd_notifier.hpp"
@@ -26,11 +31,28 @@ bool startsWith(const std::string &s, const char *prefix) { return s.rfind(prefi
 
 } // namespace
 
-Result<std::unique_ptr<CameraSource>> makeSource(const InputConfig &input, Clock &clock)
+Result<std::unique_ptr<CameraSource>> makeSource(const InputConfig &input, Clock &clock, CameraWatch watch)
 {
 	const std::string &src = input.source;
-	if (startsWith(src, "camera:") || startsWith(src, "v4l2:"))
-		return unavailable("input '" + src + "': camera back ends are not part of this build");
+	if (startsWith(src, "camera:") || startsWith(src, "v4l2:")) {
+		ResilientSettings rs;
+		rs.width = input.width > 0 ? input.width : 1280;
+		rs.height = input.height > 0 ? input.height : 720;
+		rs.fps = input.fps;
+		SourceMaker maker;
+		if (startsWith(src, "camera:")) {
+#if MOODCAM_HAVE_LIBCAMERA
+			const LibcameraSettings ls { src.substr(7), rs.width, rs.height, rs.fps, 4, 200 };
+			maker = [ls] { return std::unique_ptr<CameraSource>(std::make_unique<LibcameraSource>(ls)); };
+#else
+			return unavailable("input '" + src + "': this build has no libcamera (MOODCAM_WITH_LIBCAMERA)");
+#endif
+		} else {
+			return unavailable("input '" + src + "': the V4L2 capture back end is not part of this build yet");
+		}
+		return std::unique_ptr<CameraSource>(
+			std::make_unique<ResilientSource>(std::move(maker), rs, clock, drawCameraUnavailable, watch.log, watch.lost));
+	}
 
 	std::unique_ptr<CameraSource> source;
 	if (src == "test-pattern") {

@@ -8,12 +8,20 @@
 #include "platform/api/service_notifier.hpp"
 #include "platform/api/video_sink.hpp"
 
+#include <atomic>
 #include <memory>
 
 namespace moodcam {
 
-// The source the config names (not yet opened).
-Result<std::unique_ptr<CameraSource>> makeSource(const InputConfig &input, Clock &clock);
+// Where a live camera reports its losses and returns (both may be null).
+struct CameraWatch {
+	HealthLog *log = nullptr;
+	std::atomic<bool> *lost = nullptr;
+};
+
+// The source the config names (not yet opened). Cameras ("camera:", "camera:N", "camera:ID" for
+// libcamera, "v4l2:/dev/videoN" for a USB webcam) come wrapped so that a loss keeps frames coming.
+Result<std::unique_ptr<CameraSource>> makeSource(const InputConfig &input, Clock &clock, CameraWatch watch = {});
 // The sink the config names (not yet opened).
 Result<std::unique_ptr<VideoSink>> makeSink(const OutputConfig &output);
 

@@ -71,7 +71,7 @@ void ServiceMonitor::sendHealth(std::int64_t nowNs) noexcept
 			       ? "passthrough"
 			       : expressionName(controls_.target.load(std::memory_order_relaxed));
 	const std::int64_t problems = c.sourceErrors.load(std::memory_order_relaxed) + c.sourceTimeouts.load(std::memory_order_relaxed);
-	r.cameraOk = problems == sourceProblemsAtStart_;
+	r.cameraOk = problems == sourceProblemsAtStart_ && !controls_.cameraLost.load(std::memory_order_relaxed);
 	sourceProblemsAtStart_ = problems;
 	const Pipeline &p = loop_.pipeline();
 	r.stageCount = static_cast<int>(p.stageCount() < kMaxHealthStages ? p.stageCount() : kMaxHealthStages);

@@ -334,6 +334,26 @@ TEST(MoodcamCli, LoopbackOutputThatIsNotThereIsExitFour)
 	EXPECT_NE(r.err.find("moodcam: error: open on /nonexistent/video10: No such file or directory"), std::string::npos) << r.err;
 }
 
+TEST(MoodcamCli, MissingCameraSendsTheUnavailableCardAndSaysSo)
+{
+	const char *wrapper = std::getenv("MOODCAM_EXEC_WRAPPER");
+	if (wrapper && *wrapper)
+		GTEST_SKIP() << "libcamera's camera manager does not run under qemu-user";
+	TempDir dir;
+	const ProcessResult r = runMoodcam({ "--input", "camera:", "--size", "320x240", "--frames", "3", "--output", dir / "out/" });
+	if (r.err.find("this build has no libcamera") != std::string::npos)
+		GTEST_SKIP() << "built without libcamera";
+	if (r.err.find("event=camera_lost") == std::string::npos && r.exitCode == 0 && r.err.find("no camera found") == std::string::npos)
+		GTEST_SKIP() << "a camera is attached";
+	ASSERT_EQ(r.exitCode, 0) << r.err;
+	EXPECT_NE(r.err.find("event=camera_lost detail=\"libcamera: no camera found (0 cameras)\""), std::string::npos) << r.err;
+	const cv::Mat card = cv::imread(dir / "out/frame_000002.png");
+	ASSERT_EQ(card.cols, 320);
+	// The card's dark background, not a black or frozen frame.
+	const cv::Vec3b corner = card.at<cv::Vec3b>(2, 2);
+	EXPECT_EQ(corner, cv::Vec3b(48, 40, 36));
+}
+
 TEST(MoodcamCli, HelpAndVersion)
 {
 	const ProcessResult h = runMoodcam({ "--help" });

@@ -1,5 +1,6 @@
 // The factory picks the back end from the shape of the input and output strings.
 #include "firmware/platform_factory.hpp"
+#include "firmware/resilient_source.hpp"
 
 #include "platform/api/clock.hpp"
 #include "tests/support/temp_dir.hpp"
@@ -41,7 +42,14 @@ TEST(PlatformFactory, TestPatternSourceUsesTheConfiguredSize)
 	EXPECT_EQ(src.value()->info().frameCount, 5);
 	EXPECT_FALSE(src.value()->info().live);
 	in.source = "camera:0";
+#if MOODCAM_HAVE_LIBCAMERA
+	// Not opened here: libcamera's manager does not run under qemu-user (the CLI test opens it).
+	auto cam = makeSource(in, clock);
+	ASSERT_TRUE(cam.isOk()) << cam.status().message();
+	EXPECT_NE(dynamic_cast<ResilientSource *>(cam.value().get()), nullptr);
+#else
 	EXPECT_EQ(makeSource(in, clock).status().code(), StatusCode::Unavailable);
+#endif
 }
 
 TEST(PlatformFactory, V4l2SinkNamesAMissingLoopbackNode)

@@ -1,0 +1,105 @@
+// The HDMI sink: frames scaled and letterboxed onto a KMS display, double-buffered with page flips.
+#pragma once
+
+#include "core/base/error_text.hpp"
+#include "core/base/image.hpp"
+#include "platform/api/video_sink.hpp"
+#include "platform/drm/drm_api.hpp"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace moodcam {
+
+// Where a frame lands on the display, in display pixels.
+struct DrmSinkRect {
+	int x = 0;
+	int y = 0;
+	int width = 0;
+	int height = 0;
+
+	bool operator==(const DrmSinkRect &) const = default;
+};
+
+class DrmSink final : public VideoSink
+{
+public:
+	// cardPath: "/dev/dri/card1", or empty for the first of /dev/dri/card0..card3 with a connected
+	// display. api must outlive the sink.
+	explicit DrmSink(std::string cardPath = {}, DrmApi &api = systemDrmApi());
+	~DrmSink() override;
+	DrmSink(const DrmSink &) = delete;
+	DrmSink &operator=(const DrmSink &) = delete;
+
+	// Takes a connected display (HDMI first) at its preferred mode, saves what its CRTC showed, and
+	// shows a black framebuffer. format bounds the YUYV / NV12 frames write() takes (their
+	// conversion buffer is allocated here) and sets how long write() waits for a flip (one frame
+	// period). Opening again closes first.
+	Status open(const SinkFormat &format) override;
+	// Scales the frame (any size; YUYV / NV12 at most the opened size) to fit the display keeping
+	// its aspect ratio, with black bars, and flips to it. When the last flip is still pending after
+	// one frame period the frame is dropped and counted. Allocation-free.
+	bool write(const ImageView &frame) noexcept override;
+	const char *lastError() const noexcept override { return error_.c_str(); }
+	// Puts the saved CRTC state back and frees the buffers. Safe to call twice.
+	Status close() override;
+	// "hdmi on /dev/dri/card1 HDMI-A-1 1920x1080 @60 Hz".
+	std::string description() const override;
+
+	bool isOpen() const noexcept { return static_cast<bool>(fd_); }
+	// The card in use once open (found or given), else the one given.
+	const std::string &cardPath() const noexcept { return cardPath_; }
+	const std::string &connectorName() const noexcept { return connectorName_; }
+	const DrmMode &mode() const noexcept { return mode_; }
+	// Where the last frame was put.
+	DrmSinkRect frameRect() const noexcept { return rect_; }
+	int flipWaitMs() const noexcept { return flipWaitMs_; }
+	std::int64_t framesShown() const noexcept { return framesShown_; }
+	// Frames not shown because the display had not taken the one before (see lastError()).
+	std::int64_t framesDropped() const noexcept { return framesDropped_; }
+
+private:
+	struct Display;
+	enum class FlipWait { Done, TimedOut, Failed };
+
+	Status openCard(const std::string &path, Display &out);
+	Status findDisplay();
+	FlipWait waitForFlip(int timeoutMs) noexcept;
+	void layoutFor(int frameWidth, int frameHeight) noexcept;
+	bool draw(const ImageView &frame, int buffer) noexcept;
+	Status release();
+
+	std::string requestedPath_;
+	DrmApi &api_;
+	std::string cardPath_;
+	DrmFd fd_;
+	bool master_ = false;
+	std::uint32_t connectorId_ = 0;
+	std::string connectorName_;
+	DrmMode mode_;
+	DrmCrtcInfo savedCrtc_;
+	DrmDumbFramebuffer buffers_[2];
+	DrmSinkRect drawn_[2]; // what each buffer holds outside black: redrawn whole when the rect moves
+	int front_ = 0; // the buffer on screen, or on its way there when flipPending_
+	bool flipPending_ = false;
+	int flipWaitMs_ = 0;
+
+	// Nearest-neighbour maps for the current frame size: source byte offset of each display column,
+	// source row of each display row, both sized by the mode at open().
+	std::vector<std::uint32_t> sourceXBytes_;
+	std::vector<int> sourceY_;
+	int layoutWidth_ = 0;
+	int layoutHeight_ = 0;
+	DrmSinkRect rect_;
+
+	std::vector<std::uint8_t> bgr_; // YUYV / NV12 frames go through BGR first
+	int maxWidth_ = 0;
+	int maxHeight_ = 0;
+
+	ErrorText error_;
+	std::int64_t framesShown_ = 0;
+	std::int64_t framesDropped_ = 0;
+};
+
+} // namespace moodcam
