@@ -233,8 +233,8 @@ public:
 	int addFb(int fd, std::uint32_t width, std::uint32_t height, std::uint32_t depth, std::uint32_t bitsPerPixel,
 		  std::uint32_t pitchBytes, std::uint32_t handle, std::uint32_t &fbId) override
 	{
-		return fromDrmResult(drmModeAddFB(fd, width, height, static_cast<std::uint8_t>(depth), static_cast<std::uint8_t>(bitsPerPixel),
-						  pitchBytes, handle, &fbId));
+		return fromDrmResult(drmModeAddFB(fd, width, height, static_cast<std::uint8_t>(depth),
+						  static_cast<std::uint8_t>(bitsPerPixel), pitchBytes, handle, &fbId));
 	}
 
 	int rmFb(int fd, std::uint32_t fbId) override { return fromDrmResult(drmModeRmFB(fd, fbId)); }
@@ -366,7 +366,8 @@ Status DrmDumbFramebuffer::create(DrmApi &api, int fd, int width, int height, co
 {
 	(void)reset();
 	if (width <= 0 || height <= 0)
-		return invalidArgument("DRM card " + cardPath + ": no framebuffer of " + std::to_string(width) + "x" + std::to_string(height));
+		return invalidArgument("DRM card " + cardPath + ": no framebuffer of " + std::to_string(width) + "x" +
+				       std::to_string(height));
 	DrmDumbFramebuffer fb;
 	fb.api_ = &api;
 	fb.fd_ = fd;
@@ -382,9 +383,9 @@ Status DrmDumbFramebuffer::create(DrmApi &api, int fd, int width, int height, co
 	const std::uint64_t neededBytes = std::uint64_t { dumb.pitchBytes } * h;
 	if (dumb.pitchBytes < w * 4 || dumb.pitchBytes % 4 != 0 || dumb.sizeBytes < neededBytes ||
 	    dumb.sizeBytes > std::numeric_limits<std::size_t>::max())
-		return internalError("DRM card " + cardPath + ": the driver made a " + std::to_string(width) + "x" + std::to_string(height) +
-				     " XRGB8888 buffer of " + std::to_string(dumb.sizeBytes) + " bytes with rows of " +
-				     std::to_string(dumb.pitchBytes) + " bytes");
+		return internalError("DRM card " + cardPath + ": the driver made a " + std::to_string(width) + "x" +
+				     std::to_string(height) + " XRGB8888 buffer of " + std::to_string(dumb.sizeBytes) +
+				     " bytes with rows of " + std::to_string(dumb.pitchBytes) + " bytes");
 	fb.pitchBytes_ = dumb.pitchBytes;
 	fb.sizeBytes_ = static_cast<std::size_t>(dumb.sizeBytes);
 

@@ -55,6 +55,7 @@ public:
 	// Where the last frame was put.
 	DrmSinkRect frameRect() const noexcept { return rect_; }
 	int flipWaitMs() const noexcept { return flipWaitMs_; }
+	// Frames handed to the display (flips queued).
 	std::int64_t framesShown() const noexcept { return framesShown_; }
 	// Frames not shown because the display had not taken the one before (see lastError()).
 	std::int64_t framesDropped() const noexcept { return framesDropped_; }
@@ -63,8 +64,8 @@ private:
 	struct Display;
 	enum class FlipWait { Done, TimedOut, Failed };
 
-	Status openCard(const std::string &path, Display &out);
-	Status findDisplay();
+	Status findDisplay(Display &out);
+	Status probeCard(DrmFd fd, const std::string &path, Display &out);
 	FlipWait waitForFlip(int timeoutMs) noexcept;
 	void layoutFor(int frameWidth, int frameHeight) noexcept;
 	bool draw(const ImageView &frame, int buffer) noexcept;
@@ -78,7 +79,9 @@ private:
 	std::uint32_t connectorId_ = 0;
 	std::string connectorName_;
 	DrmMode mode_;
+	std::uint32_t crtcId_ = 0;
 	DrmCrtcInfo savedCrtc_;
+	bool crtcTaken_ = false; // savedCrtc_ is to be put back
 	DrmDumbFramebuffer buffers_[2];
 	DrmSinkRect drawn_[2]; // what each buffer holds outside black: redrawn whole when the rect moves
 	int front_ = 0; // the buffer on screen, or on its way there when flipPending_

@@ -93,7 +93,6 @@ private:
 
 	Status start();
 	Status negotiateFormat();
-	std::string offeredFormatsText(const std::vector<std::uint32_t> &fourccs);
 	void setFrameRate();
 	Status mapBuffers();
 	// Converts buffer index (bytes of it in use) into dst; false with error_ set.
@@ -113,6 +112,7 @@ private:
 	std::uint32_t fourcc_ = 0;
 	std::size_t stride_ = 0; // YUYV bytes per row as the driver lays them out
 	std::size_t frameBytes_ = 0; // YUYV: bytes a whole frame needs in a buffer
+	double fps_ = 0.0; // the rate the camera runs at, as far as it says
 	std::unique_ptr<MjpegDecoder> mjpeg_;
 	SourceInfo info_;
 	std::string warning_;
