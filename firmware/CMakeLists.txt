@@ -17,6 +17,9 @@ add_library(moodcam_firmware STATIC
 target_link_libraries(moodcam_firmware
   PUBLIC moodcam_core moodcam_platform_fake moodcam_platform_file moodcam_platform_system moodcam_platform_vision moodcam_platform_v4l2 Threads::Threads
   PRIVATE PkgConfig::TOMLPP)
+if(TARGET moodcam_platform_drm)
+  target_link_libraries(moodcam_firmware PUBLIC moodcam_platform_drm)
+endif()
 if(TARGET moodcam_platform_libcamera)
   target_link_libraries(moodcam_firmware PUBLIC moodcam_platform_libcamera)
 endif()

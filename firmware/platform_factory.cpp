@@ -9,10 +9,14 @@
 #include "platform/file/file_sinks.hpp"
 #include "platform/file/file_sources.hpp"
 #include "platform/system/health_text.hpp"
+#include "platform/v4l2/v4l2_camera_source.hpp"
 #include "platform/v4l2/v4l2_output_sink.hpp"
 #include "platform/vision/status_card.hpp"
 #if MOODCAM_HAVE_LIBCAMERA
 #include "platform/libcamera/libcamera_source.hpp"
+#endif
+#if MOODCAM_HAVE_DRM
+#include "platform/drm/drm_sink.hpp"
 #endif
 #if MOODCAM_HAVE_SYSTEMD
 #include "platform/systemd/journal_health_log.hpp"
@@ -48,7 +52,12 @@ Result<std::unique_ptr<CameraSource>> makeSource(const InputConfig &input, Clock
 			return unavailable("input '" + src + "': this build has no libcamera (MOODCAM_WITH_LIBCAMERA)");
 #endif
 		} else {
-			return unavailable("input '" + src + "': the V4L2 capture back end is not part of this build yet");
+			const std::string device = src.substr(5);
+			const int w = rs.width, h = rs.height;
+			const double fps = rs.fps;
+			maker = [device, w, h, fps] {
+				return std::unique_ptr<CameraSource>(std::make_unique<V4l2CameraSource>(device, w, h, fps));
+			};
 		}
 		return std::unique_ptr<CameraSource>(
 			std::make_unique<ResilientSource>(std::move(maker), rs, clock, drawCameraUnavailable, watch.log, watch.lost));
@@ -87,8 +96,13 @@ Result<std::unique_ptr<VideoSink>> makeSink(const OutputConfig &output)
 	const std::string &sink = output.sink;
 	if (startsWith(sink, "v4l2:"))
 		return std::unique_ptr<VideoSink>(std::make_unique<V4l2OutputSink>(sink.substr(5), output.v4l2Format));
-	if (sink == "hdmi")
-		return unavailable("output 'hdmi': the DRM/KMS back end is not part of this build yet");
+	if (sink == "hdmi" || startsWith(sink, "hdmi:")) {
+#if MOODCAM_HAVE_DRM
+		return std::unique_ptr<VideoSink>(std::make_unique<DrmSink>(sink == "hdmi" ? std::string() : sink.substr(5)));
+#else
+		return unavailable("output '" + sink + "': this build has no DRM/KMS (MOODCAM_WITH_DRM)");
+#endif
+	}
 	if (sink == "null")
 		return std::unique_ptr<VideoSink>(std::make_unique<NullSink>());
 	std::error_code ec;

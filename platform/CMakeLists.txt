@@ -36,12 +36,15 @@ if(MOODCAM_HAVE_SYSTEMD)
   target_compile_definitions(moodcam_platform_systemd PUBLIC MOODCAM_HAVE_SYSTEMD=1)
 endif()
 
-# V4L2 (kernel headers only): the loopback output sink, through an injectable syscall layer.
+# V4L2 (kernel headers; OpenCV for MJPEG): USB webcam capture and the loopback output, through an
+# injectable syscall layer.
 add_library(moodcam_platform_v4l2 STATIC
+  v4l2/v4l2_camera_source.cpp
   v4l2/v4l2_io.cpp
   v4l2/v4l2_output_sink.cpp
 )
-target_link_libraries(moodcam_platform_v4l2 PUBLIC moodcam_core)
+target_link_libraries(moodcam_platform_v4l2 PUBLIC moodcam_core PRIVATE ${OpenCV_LIBS})
+target_include_directories(moodcam_platform_v4l2 PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # GPIO buttons through libgpiod 1.6 (MOODCAM_WITH_GPIOD).
 if(MOODCAM_HAVE_GPIOD)
@@ -55,4 +58,11 @@ if(MOODCAM_HAVE_LIBCAMERA)
   add_library(moodcam_platform_libcamera STATIC libcamera/libcamera_source.cpp)
   target_link_libraries(moodcam_platform_libcamera PUBLIC moodcam_core PkgConfig::MOODCAM_LIBCAMERA)
   target_compile_definitions(moodcam_platform_libcamera PUBLIC MOODCAM_HAVE_LIBCAMERA=1)
+endif()
+
+# HDMI through DRM/KMS dumb buffers and page flips (MOODCAM_WITH_DRM), over an injectable libdrm layer.
+if(MOODCAM_HAVE_DRM)
+  add_library(moodcam_platform_drm STATIC drm/drm_api.cpp drm/drm_sink.cpp)
+  target_link_libraries(moodcam_platform_drm PUBLIC moodcam_core PkgConfig::MOODCAM_DRM)
+  target_compile_definitions(moodcam_platform_drm PUBLIC MOODCAM_HAVE_DRM=1)
 endif()

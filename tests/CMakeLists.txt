@@ -111,6 +111,13 @@ moodcam_test(platform_v4l2_test
   LIBS moodcam_platform_v4l2
   LABEL qemu)
 
+# Counts operator new over the YUYV read path: its own binary.
+moodcam_test(platform_v4l2_camera_test
+  SOURCES platform/v4l2/v4l2_camera_source_test.cpp
+  LIBS moodcam_platform_v4l2 ${OpenCV_LIBS}
+  LABEL qemu)
+target_include_directories(platform_v4l2_camera_test PRIVATE ${OpenCV_INCLUDE_DIRS})
+
 moodcam_test(core_camera_test
   SOURCES core/camera/reconnect_policy_test.cpp
   LIBS moodcam_core
@@ -135,6 +142,13 @@ if(TARGET moodcam_platform_libcamera)
     LIBS moodcam_platform_libcamera
     LABEL host
     TIMEOUT 60)
+endif()
+
+if(TARGET moodcam_platform_drm)
+  moodcam_test(platform_drm_test
+    SOURCES platform/drm/drm_sink_test.cpp
+    LIBS moodcam_platform_drm
+    LABEL qemu)
 endif()
 
 moodcam_test(platform_fake_test

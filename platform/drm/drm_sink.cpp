@@ -131,7 +131,7 @@ Status DrmSink::open(const SinkFormat &format)
 
 	Display display;
 	MOODCAM_TRY(findDisplay(display));
-	// From here the members own what open() makes, so release() undoes a half-done open.
+	// From here the members own what open() makes, so close() undoes a half-done open.
 	cardPath_ = display.path;
 	fd_ = std::move(display.fd);
 	connectorId_ = display.connectorId;
@@ -143,7 +143,7 @@ Status DrmSink::open(const SinkFormat &format)
 	master_ = api_.setMaster(fd_.get()) == 0;
 
 	const auto fail = [this](Status status) {
-		(void)release();
+		(void)close();
 		return status;
 	};
 	DrmCrtcInfo saved;
@@ -409,9 +409,7 @@ bool DrmSink::write(const ImageView &frame) noexcept
 	return true;
 }
 
-Status DrmSink::close() { return release(); }
-
-Status DrmSink::release()
+Status DrmSink::close()
 {
 	if (!fd_)
 		return Status::ok();
@@ -424,6 +422,8 @@ Status DrmSink::release()
 	if (flipPending_)
 		(void)waitForFlip(kMaxFlipWaitMs);
 	flipPending_ = false;
+	// Put back on our connector only: a console that was mirrored onto other connectors too stays
+	// dark on those until its owner sets them again.
 	if (crtcTaken_) {
 		const DrmCrtcInfo &s = savedCrtc_;
 		const int rc = s.modeValid ? api_.setCrtc(fd_.get(), s.id, s.fbId, s.x, s.y, &connectorId_, 1, &s.mode)

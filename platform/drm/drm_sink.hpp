@@ -69,7 +69,6 @@ private:
 	FlipWait waitForFlip(int timeoutMs) noexcept;
 	void layoutFor(int frameWidth, int frameHeight) noexcept;
 	bool draw(const ImageView &frame, int buffer) noexcept;
-	Status release();
 
 	std::string requestedPath_;
 	DrmApi &api_;

@@ -88,7 +88,7 @@ std::string fieldText(const std::uint8_t *field, std::size_t size)
 
 bool isMjpeg(std::uint32_t fourcc) noexcept { return fourcc == V4L2_PIX_FMT_MJPEG || fourcc == V4L2_PIX_FMT_JPEG; }
 
-ImageView bgrViewOf(cv::Mat &m) noexcept
+ImageView bgrViewOf(const cv::Mat &m) noexcept
 {
 	ImageView v;
 	v.planes[0] = m.data;
@@ -149,6 +149,46 @@ std::string offeredFormatsText(V4l2Io &io, int fd, const std::vector<std::uint32
 	if (offers.size() > kMaxOffersListed)
 		text += ", ... (" + std::to_string(offers.size() - kMaxOffersListed) + " more)";
 	return text;
+}
+
+// Walks a JPEG's marker segments (ITU-T T.81 annex B) from SOI to the first SOS and takes the
+// frame size from the SOF segment. False when they are cut short or malformed, or no scan follows.
+bool readJpegHeader(const std::uint8_t *p, std::size_t n, int &width, int &height) noexcept
+{
+	if (n < 4 || p[0] != 0xff || p[1] != 0xd8)
+		return false;
+	bool haveSize = false;
+	std::size_t i = 2;
+	while (i + 4 <= n) {
+		if (p[i] != 0xff)
+			return false;
+		const std::uint8_t marker = p[i + 1];
+		if (marker == 0xff) { // a fill byte before the marker
+			++i;
+			continue;
+		}
+		i += 2;
+		if (marker == 0x01 || (marker >= 0xd0 && marker <= 0xd7)) // TEM, RSTn: no length
+			continue;
+		if (marker == 0xd8 || marker == 0xd9) // a second SOI, or EOI before any scan
+			return false;
+		const std::size_t length = (std::size_t { p[i] } << 8) | p[i + 1]; // counts its own two bytes
+		if (length < 2 || i + length > n)
+			return false;
+		// SOF0..SOF15, less DHT (C4), JPG (C8) and DAC (CC): precision, height, width, ...
+		const bool startOfFrame = marker >= 0xc0 && marker <= 0xcf && marker != 0xc4 && marker != 0xc8 && marker != 0xcc;
+		if (startOfFrame) {
+			if (length < 8)
+				return false;
+			height = (p[i + 3] << 8) | p[i + 4];
+			width = (p[i + 5] << 8) | p[i + 6];
+			haveSize = width > 0 && height > 0;
+		}
+		if (marker == 0xda) // SOS: entropy-coded data follows the header
+			return haveSize && i + length < n;
+		i += length;
+	}
+	return false;
 }
 
 } // namespace
@@ -288,8 +328,8 @@ Status V4l2CameraSource::negotiateFormat()
 			const int error = errno;
 			return v4l2Status("VIDIOC_S_FMT", path_, error, error == EBUSY ? "is another program using it?" : "");
 		}
+		// S_FMT writes its answer over the request (pix and given are the same struct).
 		const v4l2_pix_format &given = format.fmt.pix;
-		// S_FMT writes its answer over the request, so the answer is compared with what we want.
 		if (given.pixelformat != fourcc || given.width != static_cast<std::uint32_t>(wantWidth_) ||
 		    given.height != static_cast<std::uint32_t>(wantHeight_)) {
 			answers.push_back({ fourcc, given });
@@ -516,31 +556,33 @@ bool V4l2CameraSource::deliver(std::uint32_t index, std::uint32_t bytesUsed, con
 		return true;
 	}
 
-	// Every JPEG starts with the SOI marker; checking it spares OpenCV guessing at garbage.
+	// OpenCV 4.6's imdecode into a given Mat leaves it untouched, and returns it, when the headers
+	// do not parse: the failure would pass for a frame. So the headers are walked here first.
 	const std::uint8_t *bytes = buffer.data();
-	if (bytesUsed < 4 || bytes[0] != 0xff || bytes[1] != 0xd8) {
-		error_.set("camera '%s' sent a corrupt MJPEG frame (%u bytes, no JPEG start marker)", path_.c_str(), bytesUsed);
+	int width = 0;
+	int height = 0;
+	if (!readJpegHeader(bytes, bytesUsed, width, height)) {
+		error_.set("camera '%s' sent a corrupt MJPEG frame (%u bytes without a complete JPEG header)", path_.c_str(), bytesUsed);
+		return false;
+	}
+	if (width != dst.width || height != dst.height) {
+		error_.set("camera '%s' sent a %dx%d MJPEG frame, %dx%d was negotiated", path_.c_str(), width, height, dst.width,
+			   dst.height);
 		return false;
 	}
 	try {
 		const cv::Mat encoded(1, static_cast<int>(bytesUsed), CV_8UC1, const_cast<std::uint8_t *>(bytes));
 		// A BGR slot takes the pixels straight from the decoder: imdecode decodes into the memory
-		// it is given when the size matches. What it returns tells success (OpenCV 4.6 returns an
-		// empty Mat on failure and may leave *target as it was).
+		// it is given when the size matches, and releases it when the scan fails.
 		cv::Mat direct;
 		cv::Mat *target = &mjpeg_->decoded;
 		if (dst.format == PixelFormat::Bgr888) {
 			direct = cv::Mat(dst.height, dst.width, CV_8UC3, dst.planes[0], dst.strides[0]);
 			target = &direct;
 		}
-		cv::Mat decoded = cv::imdecode(encoded, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION, target);
-		if (decoded.empty() || decoded.type() != CV_8UC3) {
+		const cv::Mat decoded = cv::imdecode(encoded, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION, target);
+		if (decoded.empty() || decoded.type() != CV_8UC3 || decoded.cols != dst.width || decoded.rows != dst.height) {
 			error_.set("camera '%s' sent a corrupt MJPEG frame (%u bytes that do not decode)", path_.c_str(), bytesUsed);
-			return false;
-		}
-		if (decoded.cols != dst.width || decoded.rows != dst.height) {
-			error_.set("camera '%s' sent a %dx%d MJPEG frame, %dx%d was negotiated", path_.c_str(), decoded.cols, decoded.rows,
-				   dst.width, dst.height);
 			return false;
 		}
 		if (decoded.data == dst.planes[0])

@@ -354,6 +354,19 @@ TEST(MoodcamCli, MissingCameraSendsTheUnavailableCardAndSaysSo)
 	EXPECT_EQ(corner, cv::Vec3b(48, 40, 36));
 }
 
+TEST(MoodcamCli, MissingWebcamSendsTheCardAndNamesTheDevice)
+{
+	TempDir dir;
+	const ProcessResult r =
+		runMoodcam({ "--input", "v4l2:/nonexistent/video0", "--size", "160x120", "--frames", "3", "--output", dir / "out/" });
+	ASSERT_EQ(r.exitCode, 0) << r.err;
+	EXPECT_NE(r.err.find("event=camera_lost detail=\""), std::string::npos) << r.err;
+	EXPECT_NE(r.err.find("/nonexistent/video0"), std::string::npos) << r.err;
+	const cv::Mat card = cv::imread(dir / "out/frame_000002.png");
+	ASSERT_EQ(card.cols, 160);
+	EXPECT_EQ(card.at<cv::Vec3b>(1, 1), cv::Vec3b(48, 40, 36));
+}
+
 TEST(MoodcamCli, HelpAndVersion)
 {
 	const ProcessResult h = runMoodcam({ "--help" });

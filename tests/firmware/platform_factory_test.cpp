@@ -63,6 +63,14 @@ TEST(PlatformFactory, V4l2SinkNamesAMissingLoopbackNode)
 	ASSERT_FALSE(s.isOk());
 	EXPECT_EQ(s.code(), StatusCode::NotFound) << s.message();
 	EXPECT_NE(s.message().find("/nonexistent/video10"), std::string::npos) << s.message();
-	out.sink = "hdmi";
+	out.sink = "hdmi:/nonexistent/card0";
+#if MOODCAM_HAVE_DRM
+	auto hdmi = makeSink(out);
+	ASSERT_TRUE(hdmi.isOk());
+	const Status hs = hdmi.value()->open({ 640, 480, 30.0 });
+	ASSERT_FALSE(hs.isOk());
+	EXPECT_NE(hs.message().find("/nonexistent/card0"), std::string::npos) << hs.message();
+#else
 	EXPECT_EQ(makeSink(out).status().code(), StatusCode::Unavailable);
+#endif
 }

@@ -93,8 +93,9 @@ TEST(ResilientSource, UnplugHoldsTheLastFrameThenTheCardAtTheFrameRate)
 	for (int i = 0; i < 90; ++i) {
 		ASSERT_EQ(r.read(), ReadResult::Frame);
 		(r.isCard() ? cards : held) += 1;
-		if (!r.isCard())
+		if (!r.isCard()) {
 			EXPECT_EQ(r.stamp(), 10);
+		}
 	}
 	const double seconds = static_cast<double>(r.world.clock.nowNs() - t0) * 1e-9;
 	EXPECT_NEAR(90 / seconds, 30.0, 1.5);

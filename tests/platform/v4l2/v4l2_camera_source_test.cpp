@@ -53,14 +53,16 @@ void *operator new(std::size_t n, std::align_val_t a)
 	throw std::bad_alloc();
 }
 void *operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
-void operator delete(void *p) noexcept { std::free(p); }
-void operator delete[](void *p) noexcept { std::free(p); }
-void operator delete(void *p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void *p, std::size_t) noexcept { std::free(p); }
-void operator delete(void *p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void *p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void *p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void *p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+// Kept out of line: inlined, they let GCC 12 pair free() with operator new and warn falsely
+// (-Wmismatched-new-delete).
+[[gnu::noinline]] void operator delete(void *p) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete[](void *p) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete(void *p, std::size_t) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete[](void *p, std::size_t) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete(void *p, std::align_val_t) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete[](void *p, std::align_val_t) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete(void *p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete[](void *p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 using namespace moodcam;
 
@@ -392,6 +394,7 @@ private:
 			return fail(EBUSY);
 		const std::uint32_t count = grantedBuffers != 0 ? grantedBuffers : request.count;
 		buffers_.resize(count);
+		queue_.reserve(count);
 		for (std::uint32_t i = 0; i < count; ++i) {
 			buffers_[i].memory.assign(sizeImage_, 0);
 			buffers_[i].offset = i * 0x100000;
@@ -439,7 +442,7 @@ private:
 		if (queue_.empty())
 			return fail(EAGAIN);
 		const std::uint32_t index = queue_.front();
-		queue_.pop_front();
+		queue_.erase(queue_.begin());
 		Buffer &b = buffers_[index];
 		b.queued = false;
 		const FrameStep &step = frames.front();
@@ -485,7 +488,7 @@ private:
 	std::set<int> fds_;
 	int nextFd_ = 100;
 	std::vector<Buffer> buffers_;
-	std::deque<std::uint32_t> queue_;
+	std::vector<std::uint32_t> queue_; // oldest first; reserved per REQBUFS, so QBUF never allocates
 	std::size_t sizeImage_ = 0;
 	bool streaming_ = false;
 	std::uint32_t sequence_ = 0;
@@ -910,7 +913,7 @@ TEST(V4l2CameraSource, ACorruptMjpegFrameIsAnErrorAndItsBufferIsRequeued)
 	std::vector<std::uint8_t> garbage(500);
 	for (std::size_t i = 0; i < garbage.size(); ++i)
 		garbage[i] = static_cast<std::uint8_t>(i * 37 + 5);
-	kernel.frames = { frameOf(garbage), frameOf(truncated), frameOf(jpegOf(picture)) };
+	kernel.frames = { frameOf(garbage), frameOf(truncated), frameOf(jpegOf(smoothBgr(32, 24))), frameOf(jpegOf(picture)) };
 	V4l2CameraSource camera("/dev/video0", 64, 48, 30.0, kernel);
 	ASSERT_TRUE(camera.open().isOk());
 
@@ -924,6 +927,11 @@ TEST(V4l2CameraSource, ACorruptMjpegFrameIsAnErrorAndItsBufferIsRequeued)
 	EXPECT_TRUE(contains(camera.lastError(), "camera '/dev/video0' sent a corrupt MJPEG frame")) << camera.lastError();
 	EXPECT_EQ(kernel.buffersQueued(), 4u);
 	EXPECT_EQ(kernel.queuedIndices.size(), 6u);
+
+	EXPECT_EQ(camera.read(bgr.view()), ReadResult::Error);
+	EXPECT_STREQ(camera.lastError(), "camera '/dev/video0' sent a 32x24 MJPEG frame, 64x48 was negotiated");
+	EXPECT_EQ(kernel.buffersQueued(), 4u);
+	EXPECT_EQ(kernel.queuedIndices.size(), 7u);
 
 	ASSERT_EQ(camera.read(bgr.view()), ReadResult::Frame) << camera.lastError();
 	EXPECT_LT(meanAbsDifference(bgr.bytes(), picture.bytes()), 3.0);
