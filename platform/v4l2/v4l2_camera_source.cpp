@@ -36,55 +36,7 @@ constexpr std::size_t kMaxOffersListed = 24;
 // A few drivers call their motion JPEG plain JPEG.
 constexpr std::uint32_t kWantedFourccs[] = { V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_MJPEG, V4L2_PIX_FMT_JPEG };
 
-std::string sizeText(long width, long height) { return std::to_string(width) + "x" + std::to_string(height); }
-
-std::string fpsText(double fps)
-{
-	char text[32];
-	std::snprintf(text, sizeof(text), "%g", fps);
-	return text;
-}
-
-// Whole rates and the NTSC family (29.97 = 30000/1001) exactly; anything else to a millisecond.
-v4l2_fract frameInterval(double fps) noexcept
-{
-	const double whole = std::round(fps);
-	if (std::abs(fps - whole) < 1e-3)
-		return { 1, static_cast<std::uint32_t>(whole) };
-	const double ntsc = std::round(fps * 1.001);
-	if (std::abs(fps * 1.001 - ntsc) < 1e-3)
-		return { 1001, static_cast<std::uint32_t>(ntsc) * 1000 };
-	return { 1000, static_cast<std::uint32_t>(std::lround(fps * 1000.0)) };
-}
-
-bool sameInterval(const v4l2_fract &a, const v4l2_fract &b) noexcept
-{
-	return std::uint64_t { a.numerator } * b.denominator == std::uint64_t { b.numerator } * a.denominator;
-}
-
-std::string openHint(int error)
-{
-	switch (error) {
-	case ENOENT:
-	case ENODEV:
-	case ENXIO:
-		return "is the camera plugged in?";
-	case EACCES:
-	case EPERM:
-		return "is this user in group 'video'?";
-	case EBUSY:
-		return "is another program using it?";
-	default:
-		return {};
-	}
-}
-
-// A fixed-size field of a V4L2 struct as text: the driver need not terminate it.
-std::string fieldText(const std::uint8_t *field, std::size_t size)
-{
-	const char *text = reinterpret_cast<const char *>(field);
-	return std::string(text, strnlen(text, size));
-}
+std::string openHint(int error) { return v4l2OpenHint(error, "is the camera plugged in?"); }
 
 bool isMjpeg(std::uint32_t fourcc) noexcept { return fourcc == V4L2_PIX_FMT_MJPEG || fourcc == V4L2_PIX_FMT_JPEG; }
 

@@ -8,6 +8,9 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
 
 namespace moodcam {
 
@@ -122,6 +125,54 @@ std::string fourccText(std::uint32_t fourcc)
 			text[static_cast<std::size_t>(i)] = c;
 	}
 	return text;
+}
+
+std::string sizeText(long width, long height) { return std::to_string(width) + "x" + std::to_string(height); }
+
+std::string fpsText(double fps)
+{
+	char text[32];
+	std::snprintf(text, sizeof(text), "%g", fps);
+	return text;
+}
+
+v4l2_fract frameInterval(double fps) noexcept
+{
+	const double whole = std::round(fps);
+	if (std::abs(fps - whole) < 1e-3)
+		return { 1, static_cast<std::uint32_t>(whole) };
+	const double ntsc = std::round(fps * 1.001);
+	if (std::abs(fps * 1.001 - ntsc) < 1e-3)
+		return { 1001, static_cast<std::uint32_t>(ntsc) * 1000 };
+	return { 1000, static_cast<std::uint32_t>(std::lround(fps * 1000.0)) };
+}
+
+bool sameInterval(const v4l2_fract &a, const v4l2_fract &b) noexcept
+{
+	return std::uint64_t { a.numerator } * b.denominator == std::uint64_t { b.numerator } * a.denominator;
+}
+
+std::string v4l2OpenHint(int error, const char *whenMissing)
+{
+	switch (error) {
+	case ENOENT:
+	case ENODEV:
+	case ENXIO:
+		return whenMissing;
+	case EACCES:
+	case EPERM:
+		return "is this user in group 'video'?";
+	case EBUSY:
+		return "is another program using it?";
+	default:
+		return {};
+	}
+}
+
+std::string fieldText(const std::uint8_t *field, std::size_t size)
+{
+	const char *text = reinterpret_cast<const char *>(field);
+	return std::string(text, strnlen(text, size));
 }
 
 } // namespace moodcam

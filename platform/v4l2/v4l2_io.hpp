@@ -4,10 +4,12 @@
 #include "core/base/error_text.hpp"
 #include "core/base/status.hpp"
 
+#include <linux/videodev2.h>
 #include <poll.h>
 #include <sys/types.h>
 
 #include <cstddef>
+
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -83,5 +85,18 @@ Status v4l2Status(const char *operation, const std::string &device, int error, c
 void setV4l2Error(ErrorText &out, const char *operation, const char *device, int error) noexcept;
 // A V4L2 fourcc as text ("YUYV", "NV12"); bytes that are not printable show as '?'.
 std::string fourccText(std::uint32_t fourcc);
+
+// Shared by the capture source and the output sink.
+std::string sizeText(long width, long height); // "1280x720"
+std::string fpsText(double fps); // "30", "29.97"
+// The V4L2 frame interval for a rate: whole rates and the NTSC family (29.97 = 30000/1001)
+// exactly, anything else to a millisecond.
+v4l2_fract frameInterval(double fps) noexcept;
+bool sameInterval(const v4l2_fract &a, const v4l2_fract &b) noexcept;
+// A hint for a failed open: missing (ENOENT, ENODEV, ENXIO) → whenMissing, permissions → the
+// video group, EBUSY → another program; else empty.
+std::string v4l2OpenHint(int error, const char *whenMissing);
+// A fixed-size text field of a V4L2 struct (the driver need not terminate it).
+std::string fieldText(const std::uint8_t *field, std::size_t size);
 
 } // namespace moodcam

@@ -28,48 +28,7 @@ std::uint32_t v4l2PixelFormat(PixelFormat format) noexcept
 	}
 }
 
-std::string sizeText(long width, long height) { return std::to_string(width) + "x" + std::to_string(height); }
-
-std::string fpsText(double fps)
-{
-	char text[32];
-	std::snprintf(text, sizeof(text), "%g", fps);
-	return text;
-}
-
-// Whole rates and the NTSC family (29.97 = 30000/1001) exactly; anything else to a millisecond.
-v4l2_fract frameInterval(double fps) noexcept
-{
-	const double whole = std::round(fps);
-	if (std::abs(fps - whole) < 1e-3)
-		return { 1, static_cast<std::uint32_t>(whole) };
-	const double ntsc = std::round(fps * 1.001);
-	if (std::abs(fps * 1.001 - ntsc) < 1e-3)
-		return { 1001, static_cast<std::uint32_t>(ntsc) * 1000 };
-	return { 1000, static_cast<std::uint32_t>(std::lround(fps * 1000.0)) };
-}
-
-bool sameInterval(const v4l2_fract &a, const v4l2_fract &b) noexcept
-{
-	return std::uint64_t { a.numerator } * b.denominator == std::uint64_t { b.numerator } * a.denominator;
-}
-
-std::string openHint(int error)
-{
-	switch (error) {
-	case ENOENT:
-	case ENODEV:
-	case ENXIO:
-		return "is v4l2loopback loaded?";
-	case EACCES:
-	case EPERM:
-		return "is this user in group 'video'?";
-	case EBUSY:
-		return "is another program using it?";
-	default:
-		return {};
-	}
-}
+std::string openHint(int error) { return v4l2OpenHint(error, "is v4l2loopback loaded?"); }
 
 } // namespace
 

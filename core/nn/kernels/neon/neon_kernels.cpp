@@ -1,6 +1,7 @@
 // NEON path of the landmark-network ops (aarch64): 16×16→32-bit multiply-accumulate, the same
 // requantisation as the reference (one float multiply, clamp, round-half-even), so bit-exact.
 #include "core/nn/kernels/kernels.hpp"
+#include "core/nn/kernels/patch.hpp"
 
 #if defined(__aarch64__)
 #include <arm_neon.h>
@@ -96,21 +97,6 @@ void pointwiseConvS16(const std::int16_t *in, int pixels, int cin, const std::in
 		std::int16_t *o[1] = { out + static_cast<std::size_t>(p) * cout };
 		pointwisePixels<1>(x, o, cin, packed, bias, cout, multipliers, lo);
 	}
-}
-
-void gatherPatch(const std::int16_t *in, int h, int w, int y, int x, std::int16_t *patch)
-{
-	for (int ky = 0; ky < 3; ++ky)
-		for (int kx = 0; kx < 3; ++kx) {
-			const int iy = 2 * y + ky, ix = 2 * x + kx;
-			std::int16_t *d = patch + (ky * 3 + kx) * 3;
-			if (iy < h && ix < w) {
-				const std::int16_t *s = in + (iy * w + ix) * 3;
-				d[0] = s[0], d[1] = s[1], d[2] = s[2];
-			} else {
-				d[0] = d[1] = d[2] = 0;
-			}
-		}
 }
 
 void conv3x3S2S16(const std::int16_t *in, int h, int w, const std::int16_t *packed, const std::int32_t *bias, int cout,
