@@ -6,6 +6,7 @@ add_library(moodcam_platform_fake STATIC
 target_link_libraries(moodcam_platform_fake PUBLIC moodcam_core)
 
 add_library(moodcam_platform_system STATIC
+  system/errno_text.cpp
   system/health_text.cpp
   system/steady_clock.cpp
 )
@@ -43,7 +44,7 @@ add_library(moodcam_platform_v4l2 STATIC
   v4l2/v4l2_io.cpp
   v4l2/v4l2_output_sink.cpp
 )
-target_link_libraries(moodcam_platform_v4l2 PUBLIC moodcam_core PRIVATE ${OpenCV_LIBS})
+target_link_libraries(moodcam_platform_v4l2 PUBLIC moodcam_core moodcam_platform_system PRIVATE ${OpenCV_LIBS})
 target_include_directories(moodcam_platform_v4l2 PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # GPIO buttons through libgpiod 1.6 (MOODCAM_WITH_GPIOD).
@@ -63,6 +64,6 @@ endif()
 # HDMI through DRM/KMS dumb buffers and page flips (MOODCAM_WITH_DRM), over an injectable libdrm layer.
 if(MOODCAM_HAVE_DRM)
   add_library(moodcam_platform_drm STATIC drm/drm_api.cpp drm/drm_sink.cpp)
-  target_link_libraries(moodcam_platform_drm PUBLIC moodcam_core PkgConfig::MOODCAM_DRM)
+  target_link_libraries(moodcam_platform_drm PUBLIC moodcam_core moodcam_platform_system PkgConfig::MOODCAM_DRM)
   target_compile_definitions(moodcam_platform_drm PUBLIC MOODCAM_HAVE_DRM=1)
 endif()

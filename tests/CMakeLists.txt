@@ -33,6 +33,9 @@ if(CMAKE_CROSSCOMPILING)
 endif()
 
 add_library(moodcam_test_support STATIC support/run_process.cpp support/temp_dir.cpp)
+# Replaces the global operator new (counting): only for the binaries that assert "allocates nothing".
+add_library(moodcam_alloc_counter STATIC support/alloc_counter.cpp)
+target_include_directories(moodcam_alloc_counter PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(moodcam_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(moodcam_test_support PRIVATE MOODCAM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 
@@ -67,7 +70,7 @@ endif()
 
 moodcam_test(face_tracker_test
   SOURCES core/face/face_tracker_test.cpp
-  LIBS moodcam_core moodcam_platform_vision ${OpenCV_LIBS}
+  LIBS moodcam_alloc_counter moodcam_core moodcam_platform_vision ${OpenCV_LIBS}
   LABEL qemu
   TIMEOUT 600)
 target_include_directories(face_tracker_test PRIVATE ${OpenCV_INCLUDE_DIRS})
@@ -114,7 +117,7 @@ moodcam_test(platform_v4l2_test
 # Counts operator new over the YUYV read path: its own binary.
 moodcam_test(platform_v4l2_camera_test
   SOURCES platform/v4l2/v4l2_camera_source_test.cpp
-  LIBS moodcam_platform_v4l2 ${OpenCV_LIBS}
+  LIBS moodcam_alloc_counter moodcam_platform_v4l2 ${OpenCV_LIBS}
   LABEL qemu)
 target_include_directories(platform_v4l2_camera_test PRIVATE ${OpenCV_INCLUDE_DIRS})
 
@@ -147,7 +150,7 @@ endif()
 if(TARGET moodcam_platform_drm)
   moodcam_test(platform_drm_test
     SOURCES platform/drm/drm_sink_test.cpp
-    LIBS moodcam_platform_drm
+    LIBS moodcam_alloc_counter moodcam_platform_drm
     LABEL qemu)
 endif()
 
@@ -172,7 +175,7 @@ moodcam_test(firmware_test
 # Counts every operator new in the process; its own binary so nothing else is counted.
 moodcam_test(frame_loop_alloc_test
   SOURCES firmware/frame_loop_alloc_test.cpp
-  LIBS moodcam_firmware
+  LIBS moodcam_alloc_counter moodcam_firmware
   LABEL qemu)
 
 moodcam_test(moodcam_cli_test

@@ -1,6 +1,8 @@
 // libdrm behind DrmApi: its structs turned into plain data, its mixed error conventions into -1 and errno.
 #include "platform/drm/drm_api.hpp"
 
+#include "platform/system/errno_text.hpp"
+
 #include <fcntl.h>
 #include <poll.h>
 #include <string.h>
@@ -283,26 +285,6 @@ public:
 	}
 };
 
-[[maybe_unused]] const char *strerrorResult(const char *text, const char *) noexcept { return text; }
-[[maybe_unused]] const char *strerrorResult(int rc, const char *buffer) noexcept { return rc == 0 ? buffer : "Unknown error"; }
-
-StatusCode codeForErrno(int error) noexcept
-{
-	switch (error) {
-	case ENOENT:
-	case ENODEV:
-	case ENXIO:
-		return StatusCode::NotFound;
-	case EBUSY:
-	case EAGAIN:
-		return StatusCode::Unavailable;
-	case EINVAL:
-		return StatusCode::InvalidArgument;
-	default:
-		return StatusCode::IoError;
-	}
-}
-
 const char *connectorTypeName(std::uint32_t type) noexcept
 {
 	switch (type) {
@@ -442,13 +424,7 @@ std::string drmConnectorName(std::uint32_t type, std::uint32_t typeId)
 	return typeText + "-" + std::to_string(typeId);
 }
 
-const char *drmErrnoText(int error, char *buffer, std::size_t size) noexcept
-{
-	if (size == 0)
-		return "Unknown error";
-	buffer[0] = '\0';
-	return strerrorResult(strerror_r(error, buffer, size), buffer);
-}
+const char *drmErrnoText(int error, char *buffer, std::size_t size) noexcept { return errnoText(error, buffer, size); }
 
 Status drmStatus(const char *operation, const std::string &card, int error, const std::string &hint)
 {
@@ -456,7 +432,7 @@ Status drmStatus(const char *operation, const std::string &card, int error, cons
 	std::string message = std::string(operation) + " on " + card + ": " + drmErrnoText(error, buffer, sizeof(buffer));
 	if (!hint.empty())
 		message += " (" + hint + ")";
-	return { codeForErrno(error), std::move(message) };
+	return { statusCodeForErrno(error), std::move(message) };
 }
 
 } // namespace moodcam

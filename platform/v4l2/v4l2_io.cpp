@@ -1,6 +1,8 @@
 // The real V4L2 syscall layer, and the error texts every V4L2 back end shares.
 #include "platform/v4l2/v4l2_io.hpp"
 
+#include "platform/system/errno_text.hpp"
+
 #include <fcntl.h>
 #include <string.h>
 #include <sys/ioctl.h>
@@ -57,43 +59,12 @@ public:
 	int munmap(void *addr, std::size_t length) override { return ::munmap(addr, length); }
 };
 
-// strerror_r is either the GNU one (returns the text, maybe not in buffer) or the XSI one (fills
-// buffer, returns 0 on success); which one depends on feature macros, so take both.
-[[maybe_unused]] const char *strerrorResult(const char *text, const char *) noexcept { return text; }
-[[maybe_unused]] const char *strerrorResult(int rc, const char *buffer) noexcept { return rc == 0 ? buffer : "Unknown error"; }
-
-StatusCode codeForErrno(int error) noexcept
-{
-	switch (error) {
-	case ENOENT:
-	case ENODEV:
-	case ENXIO:
-		return StatusCode::NotFound;
-	case EBUSY:
-	case EAGAIN:
-		return StatusCode::Unavailable;
-	case EINVAL:
-	case ENOTTY:
-		return StatusCode::InvalidArgument;
-	default:
-		return StatusCode::IoError;
-	}
-}
-
 } // namespace
 
 V4l2Io &systemV4l2Io()
 {
 	static SystemV4l2Io io;
 	return io;
-}
-
-const char *errnoText(int error, char *buffer, std::size_t size) noexcept
-{
-	if (size == 0)
-		return "Unknown error";
-	buffer[0] = '\0';
-	return strerrorResult(strerror_r(error, buffer, size), buffer);
 }
 
 std::string v4l2ErrorText(const char *operation, const std::string &device, int error)
@@ -107,7 +78,7 @@ Status v4l2Status(const char *operation, const std::string &device, int error, c
 	std::string message = v4l2ErrorText(operation, device, error);
 	if (!hint.empty())
 		message += " (" + hint + ")";
-	return { codeForErrno(error), std::move(message) };
+	return { statusCodeForErrno(error), std::move(message) };
 }
 
 void setV4l2Error(ErrorText &out, const char *operation, const char *device, int error) noexcept

@@ -3,6 +3,7 @@
 
 #include "core/base/error_text.hpp"
 #include "core/base/status.hpp"
+#include "platform/system/errno_text.hpp"
 
 #include <linux/videodev2.h>
 #include <poll.h>
@@ -74,8 +75,6 @@ private:
 	int fd_ = -1;
 };
 
-// The system's text for an errno value ("Invalid argument"); buffer is used only if needed.
-const char *errnoText(int error, char *buffer, std::size_t size) noexcept;
 // "VIDIOC_S_FMT on /dev/video10: Invalid argument".
 std::string v4l2ErrorText(const char *operation, const std::string &device, int error);
 // The same text, plus " (hint)" when hint is not empty, as a Status whose code fits the error

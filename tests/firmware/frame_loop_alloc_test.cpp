@@ -5,41 +5,13 @@
 #include "platform/api/clock.hpp"
 #include "platform/fake/fake_camera.hpp"
 
+#include "tests/support/alloc_counter.hpp"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <cstdlib>
 #include <new>
-
-namespace {
-std::atomic<long> gAllocations { 0 };
-}
-
-void *operator new(std::size_t n)
-{
-	gAllocations.fetch_add(1, std::memory_order_relaxed);
-	if (void *p = std::malloc(n ? n : 1))
-		return p;
-	throw std::bad_alloc();
-}
-void *operator new[](std::size_t n) { return operator new(n); }
-void *operator new(std::size_t n, std::align_val_t a)
-{
-	gAllocations.fetch_add(1, std::memory_order_relaxed);
-	const std::size_t align = static_cast<std::size_t>(a);
-	if (void *p = std::aligned_alloc(align, (n + align - 1) / align * align))
-		return p;
-	throw std::bad_alloc();
-}
-void *operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
-void operator delete(void *p) noexcept { std::free(p); }
-void operator delete[](void *p) noexcept { std::free(p); }
-void operator delete(void *p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void *p, std::size_t) noexcept { std::free(p); }
-void operator delete(void *p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void *p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void *p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void *p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 using namespace moodcam;
 
@@ -59,9 +31,9 @@ public:
 	{
 		checksum_ += frame.planes[0][0];
 		if (writes_ == kWarmUp)
-			atWarm_ = gAllocations.load();
+			atWarm_ = test::allocationCount();
 		if (writes_ == kWarmUp + kMeasured) {
-			atEnd_ = gAllocations.load();
+			atEnd_ = test::allocationCount();
 			loop->requestStop();
 		}
 		++writes_;
@@ -126,7 +98,7 @@ TEST(FrameLoopAllocations, NonePerFrameAfterWarmUp)
 
 TEST(FrameLoopAllocations, TheCounterSeesAllocations)
 {
-	const long before = gAllocations.load();
+	const long before = test::allocationCount();
 	auto p = std::make_unique<int>(3);
-	EXPECT_EQ(gAllocations.load() - before, 1);
+	EXPECT_EQ(test::allocationCount() - before, 1);
 }

@@ -5,6 +5,8 @@
 #include "core/face/face_tracker.hpp"
 #include "tests/support/face_photos.hpp"
 
+#include "tests/support/alloc_counter.hpp"
+
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
@@ -12,22 +14,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <new>
-
-namespace {
-std::atomic<bool> gCount { false };
-std::atomic<long> gAllocs { 0 };
-} // namespace
-
-void *operator new(std::size_t n)
-{
-	if (gCount.load(std::memory_order_relaxed))
-		gAllocs.fetch_add(1, std::memory_order_relaxed);
-	if (void *p = std::malloc(n ? n : 1))
-		return p;
-	throw std::bad_alloc();
-}
-void operator delete(void *p) noexcept { std::free(p); }
-void operator delete(void *p, std::size_t) noexcept { std::free(p); }
 
 namespace moodcam {
 namespace {
@@ -189,13 +175,12 @@ TEST_F(FaceTrackerTest, TrackingAllocatesNothingBetweenReChecks)
 	for (int i = 0; i < 5; ++i)
 		tracker.process(view, i * kFrameNs, r);
 	ASSERT_TRUE(r.found);
-	gAllocs = 0;
-	gCount = true;
+	const long before = test::allocationCount();
 	for (int i = 5; i < 65; ++i)
 		tracker.process(view, i * kFrameNs, r);
-	gCount = false;
+	const long allocations = test::allocationCount() - before;
 	EXPECT_TRUE(r.found);
-	EXPECT_EQ(gAllocs.load(), 0);
+	EXPECT_EQ(allocations, 0);
 }
 
 TEST_F(FaceTrackerTest, FindsCallFramedFacesAtTheDetectorDefaults)

@@ -4,6 +4,8 @@
 #include "core/base/color_convert.hpp"
 #include "core/base/owned_image.hpp"
 
+#include "tests/support/alloc_counter.hpp"
+
 #include <gtest/gtest.h>
 
 #include <sys/mman.h>
@@ -16,27 +18,6 @@
 #include <set>
 #include <string>
 #include <vector>
-
-// Counts operator new while armed, so a test can show that write() does not allocate.
-namespace {
-std::atomic<bool> gCountAllocations { false };
-std::atomic<long> gAllocations { 0 };
-} // namespace
-
-void *operator new(std::size_t n)
-{
-	if (gCountAllocations.load(std::memory_order_relaxed))
-		gAllocations.fetch_add(1, std::memory_order_relaxed);
-	if (void *p = std::malloc(n ? n : 1))
-		return p;
-	throw std::bad_alloc();
-}
-void *operator new[](std::size_t n) { return operator new(n); }
-// Not inlined: GCC would then see free() meet a pointer from operator new and warn of a mismatch.
-[[gnu::noinline]] void operator delete(void *p) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete[](void *p) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete(void *p, std::size_t) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete[](void *p, std::size_t) noexcept { std::free(p); }
 
 using namespace moodcam;
 
@@ -1056,12 +1037,10 @@ TEST(DrmSink, WritesWithoutHeapAllocations)
 		ASSERT_TRUE(sink.write(f)) << sink.lastError();
 
 	int written = 0;
-	gAllocations = 0;
-	gCountAllocations = true;
+	const long before = test::allocationCount();
 	for (int i = 0; i < 400; ++i)
 		written += sink.write(frames[i % 4]) ? 1 : 0;
-	gCountAllocations = false;
-	EXPECT_EQ(gAllocations.load(), 0);
+	EXPECT_EQ(test::allocationCount() - before, 0);
 	EXPECT_EQ(written, 400);
 	EXPECT_EQ(drm.flips.size(), 404u);
 }

@@ -4,6 +4,8 @@
 #include "core/base/color_convert.hpp"
 #include "core/base/owned_image.hpp"
 
+#include "tests/support/alloc_counter.hpp"
+
 #include <gtest/gtest.h>
 
 #include <opencv2/core.hpp>
@@ -26,43 +28,6 @@
 #include <string>
 #include <thread>
 #include <vector>
-
-// Counts operator new while armed, for the allocation-free YUYV path. Replacing it makes this
-// file its own test executable.
-namespace {
-std::atomic<bool> gCountAllocations { false };
-std::atomic<long> gAllocations { 0 };
-} // namespace
-
-void *operator new(std::size_t n)
-{
-	if (gCountAllocations.load(std::memory_order_relaxed))
-		gAllocations.fetch_add(1, std::memory_order_relaxed);
-	if (void *p = std::malloc(n ? n : 1))
-		return p;
-	throw std::bad_alloc();
-}
-void *operator new[](std::size_t n) { return operator new(n); }
-void *operator new(std::size_t n, std::align_val_t a)
-{
-	if (gCountAllocations.load(std::memory_order_relaxed))
-		gAllocations.fetch_add(1, std::memory_order_relaxed);
-	const std::size_t align = static_cast<std::size_t>(a);
-	if (void *p = std::aligned_alloc(align, (n + align - 1) / align * align))
-		return p;
-	throw std::bad_alloc();
-}
-void *operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
-// Kept out of line: inlined, they let GCC 12 pair free() with operator new and warn falsely
-// (-Wmismatched-new-delete).
-[[gnu::noinline]] void operator delete(void *p) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete[](void *p) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete(void *p, std::size_t) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete[](void *p, std::size_t) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete(void *p, std::align_val_t) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete[](void *p, std::align_val_t) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete(void *p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete[](void *p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 using namespace moodcam;
 
@@ -1153,11 +1118,10 @@ TEST(V4l2CameraSource, YuyvReadsDoNotAllocate)
 		ASSERT_EQ(camera.read(bgr.view()), ReadResult::Frame) << camera.lastError();
 
 	int frames = 0;
-	gAllocations.store(0);
-	gCountAllocations.store(true);
+	const long before = test::allocationCount();
 	for (int i = 0; i < kMeasured; ++i)
 		frames += camera.read(i % 2 ? bgr.view() : nv12.view()) == ReadResult::Frame;
-	gCountAllocations.store(false);
+	const long allocations = test::allocationCount() - before;
 	EXPECT_EQ(frames, kMeasured) << camera.lastError();
-	EXPECT_EQ(gAllocations.load(), 0);
+	EXPECT_EQ(allocations, 0);
 }

@@ -1,0 +1,18 @@
+// errno as text and as a Status code, for every adapter that wraps syscalls.
+#pragma once
+
+#include "core/base/status.hpp"
+
+#include <cstddef>
+
+namespace moodcam {
+
+// The system's text for an errno value ("Invalid argument"), allocation-free; buffer is used
+// only if needed.
+const char *errnoText(int error, char *buffer, std::size_t size) noexcept;
+
+// ENOENT / ENODEV / ENXIO: NotFound; EBUSY / EAGAIN: Unavailable; EINVAL / ENOTTY:
+// InvalidArgument; anything else IoError.
+StatusCode statusCodeForErrno(int error) noexcept;
+
+} // namespace moodcam
