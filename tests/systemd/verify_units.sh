@@ -16,8 +16,8 @@ status=0
 for unit in "$src"/systemd/*.service "$src"/systemd/*.timer; do
     name="$(basename "$unit")"
     sed "s|/usr/bin/moodcam-health|$bin-health|; s|/usr/bin/moodcam |$bin |" "$unit" >"$work/$name"
-    # Only what concerns our unit: units it pulls in (multi-user.target, ...) belong to the host.
-    out="$(systemd-analyze verify --man=no "$work/$name" 2>&1 | grep -F "$name" || true)"
+    # Any output at all is a failure: verify reports problems as warnings and still exits 0.
+    out="$(cd "$work" && systemd-analyze verify --man=no "$name" 2>&1 || true)"
     if [[ -n "$out" ]]; then
         echo "FAIL: $name"
         echo "$out"
