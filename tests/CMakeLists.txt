@@ -154,6 +154,17 @@ if(TARGET moodcam_platform_drm)
     LABEL qemu)
 endif()
 
+# Real webcam, loopback and display: run where they exist, skip with the reason elsewhere.
+set(MOODCAM_DEVICE_LIBS moodcam_platform_v4l2)
+if(TARGET moodcam_platform_drm)
+  list(APPEND MOODCAM_DEVICE_LIBS moodcam_platform_drm)
+endif()
+moodcam_test(real_devices_test
+  SOURCES platform/devices/real_devices_test.cpp
+  LIBS ${MOODCAM_DEVICE_LIBS}
+  LABEL host
+  TIMEOUT 60)
+
 moodcam_test(platform_fake_test
   SOURCES platform/fake/fake_camera_test.cpp platform/fake/recording_sink_test.cpp
   LIBS moodcam_platform_fake
