@@ -25,15 +25,6 @@ DrmApi::~DrmApi() = default;
 
 namespace {
 
-template <typename Call> auto retryOnEintr(Call call) noexcept
-{
-	decltype(call()) rc;
-	do {
-		rc = call();
-	} while (rc == -1 && errno == EINTR);
-	return rc;
-}
-
 // Most of xf86drmMode returns -errno, xf86drm's own calls -1 with errno; drmIoctl sets errno in
 // both, so -1 keeps it and anything more negative names it.
 int fromDrmResult(int rc) noexcept

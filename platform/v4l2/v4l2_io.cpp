@@ -20,15 +20,6 @@ V4l2Io::~V4l2Io() = default;
 
 namespace {
 
-template <typename Call> auto retryOnEintr(Call call) noexcept
-{
-	decltype(call()) rc;
-	do {
-		rc = call();
-	} while (rc == -1 && errno == EINTR);
-	return rc;
-}
-
 class SystemV4l2Io final : public V4l2Io
 {
 public:
