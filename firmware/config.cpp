@@ -325,10 +325,9 @@ Result<Config> check(const toml::table &root, const std::string &name)
 	std::string v4l2Format = pixelFormatName(cfg.output.v4l2Format);
 	c.text("v4l2_format", v4l2Format);
 	if (c.status().isOk()) {
-		if (v4l2Format == "yuyv" || v4l2Format == "YUYV")
-			cfg.output.v4l2Format = PixelFormat::Yuyv;
-		else if (v4l2Format == "nv12" || v4l2Format == "NV12")
-			cfg.output.v4l2Format = PixelFormat::Nv12;
+		PixelFormat f;
+		if (parsePixelFormat(v4l2Format.c_str(), f) && (f == PixelFormat::Yuyv || f == PixelFormat::Nv12))
+			cfg.output.v4l2Format = f;
 		else
 			c.fail("output.v4l2_format = \"" + v4l2Format + "\": must be \"yuyv\" or \"nv12\"");
 	}

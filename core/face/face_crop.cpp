@@ -15,22 +15,7 @@ FaceSquare squareAround(const FaceBox &box) noexcept
 	return { box.x + 0.5f * box.w - 0.5f * side, box.y + 0.5f * box.h - 0.5f * side, side };
 }
 
-namespace {
-
-// Framing constants (side relative to the box, centre shift relative to the side).
-constexpr float kDetectionScale = 1.0f, kDetectionShiftY = 0.0f;
-constexpr float kLandmarkScale = 1.0f, kLandmarkShiftY = 0.0f;
-
-FaceSquare scaledSquare(const FaceBox &box, float scale, float shiftY) noexcept
-{
-	const float side = std::max(box.w, box.h) * scale;
-	const float cx = box.x + 0.5f * box.w, cy = box.y + 0.5f * box.h + shiftY * side;
-	return { cx - 0.5f * side, cy - 0.5f * side, side };
-}
-
-} // namespace
-
-FaceSquare squareFromDetection(const FaceBox &d) noexcept { return scaledSquare(d, kDetectionScale, kDetectionShiftY); }
+FaceSquare squareFromDetection(const FaceBox &d) noexcept { return squareAround(d); }
 
 FaceBox boundsOf(const Landmarks &l) noexcept
 {
@@ -42,7 +27,7 @@ FaceBox boundsOf(const Landmarks &l) noexcept
 	return { x0, y0, x1 - x0, y1 - y0 };
 }
 
-FaceSquare squareFromLandmarks(const Landmarks &l) noexcept { return scaledSquare(boundsOf(l), kLandmarkScale, kLandmarkShiftY); }
+FaceSquare squareFromLandmarks(const Landmarks &l) noexcept { return squareAround(boundsOf(l)); }
 
 namespace {
 

@@ -9,9 +9,8 @@ namespace moodcam {
 // face-api's framing: the box padded to a square about its centre.
 FaceSquare squareAround(const FaceBox &box) noexcept;
 
-// The square the network sees for a detector box (LBP cascade framing) and for the previous
-// frame's landmarks (tracking). Both are tuned so that the network sees the face as face-api's
-// own detector frames it.
+// The square the network sees for a detector box and for the previous frame's landmarks
+// (tracking): both are squareAround() of the box (the landmarks' bounding box when tracking).
 FaceSquare squareFromDetection(const FaceBox &detection) noexcept;
 FaceSquare squareFromLandmarks(const Landmarks &landmarks) noexcept;
 // Bounding box of the landmarks.

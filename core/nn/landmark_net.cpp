@@ -384,7 +384,8 @@ void LandmarkNetS8::run(float *out) noexcept
 		for (int l = 0; l < kConvsPerBlock; ++l) {
 			const Conv &c = convs_[b][l];
 			const int cin = l == 0 ? spec.cin : spec.cout;
-			const std::int16_t *src = l == 0 ? x : act;
+			// conv 1 reads o1 (already ReLU'd, held in sum); convs 2 and 3 read relu(sum) in act.
+			const std::int16_t *src = l == 0 ? x : (l == 1 ? sum : act);
 			std::int16_t *dst = l == 0 ? sum : conv;
 			if (b == 0 && l == 0) {
 				k.conv3x3S2S16(src, spec.inSize, spec.inSize, c.weights.data(), c.bias.data(), spec.cout, c.mult.data(),
@@ -394,9 +395,7 @@ void LandmarkNetS8::run(float *out) noexcept
 				k.depthwiseConv3x3S16(src, s, s, cin, l == 0 ? 2 : 1, c.depthwise.data(), c.depthwiseMult.data(), dw);
 				k.pointwiseConvS16(dw, pixels, cin, c.weights.data(), c.bias.data(), spec.cout, c.mult.data(), l == 0, dst);
 			}
-			if (l == 0)
-				std::copy(sum, sum + n, act); // o1 is already ReLU'd
-			else
+			if (l > 0)
 				k.addS16(sum, conv, n, sum, act);
 		}
 		x = act;

@@ -36,7 +36,6 @@ inline constexpr DenseBlockSpec kDenseBlocks[kNumDenseBlocks] = { { 3, 32, 112 }
 struct ActivationRanges {
 	float block[kNumDenseBlocks] = {};
 	float depthwise[kNumDenseBlocks][4] = {}; // [block][conv]; conv 0 of block 0 has none
-	float pool = 0.0f;
 
 	void merge(const ActivationRanges &o);
 };
@@ -60,7 +59,7 @@ private:
 	std::array<std::array<Conv, 4>, kNumDenseBlocks> convs_;
 	std::vector<float> fcWeights_; // [256][136]
 	std::vector<float> fcBias_;
-	std::vector<float> buf_[6];
+	std::vector<float> buf_[5];
 };
 
 // Integer network: int8 weights with per-channel scales, int16 activations, int32 accumulators

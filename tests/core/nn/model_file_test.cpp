@@ -204,7 +204,9 @@ TEST(ModelFileFuzz, MutatedLandmarkModelsLoadOrExplain)
 		}
 		(void)fnet;
 	}
-	EXPECT_GT(loaded + refused, 0);
+	// Both outcomes occur: changed weight bytes load, broken shapes and scales are refused.
+	EXPECT_GT(loaded, 0);
+	EXPECT_GT(refused, 0);
 }
 #endif
 
