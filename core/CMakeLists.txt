@@ -10,6 +10,9 @@ add_library(moodcam_core STATIC
   face/face_stage.cpp
   face/face_tracker.cpp
   face/landmark_estimator.cpp
+  fit/appearance.cpp
+  fit/face_fitter.cpp
+  fit/face_model.cpp
   input/button_actions.cpp
   input/button_press.cpp
   nn/landmark_net.cpp
@@ -19,6 +22,7 @@ add_library(moodcam_core STATIC
   nn/kernels/x86/avx2_kernels.cpp
   pipeline/duration_series.cpp
   pipeline/pipeline.cpp
+  render/rasterizer.cpp
 )
 target_include_directories(moodcam_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(moodcam_core PUBLIC Eigen3::Eigen)

@@ -75,6 +75,20 @@ moodcam_test(face_tracker_test
   TIMEOUT 600)
 target_include_directories(face_tracker_test PRIVATE ${OpenCV_INCLUDE_DIRS})
 
+moodcam_test(core_render_test
+  SOURCES core/render/rasterizer_test.cpp
+  LIBS moodcam_alloc_counter moodcam_core
+  LABEL qemu)
+
+moodcam_test(core_fit_test
+  SOURCES core/fit/appearance_test.cpp core/fit/box_qp_test.cpp core/fit/face_model_test.cpp core/fit/face_fitter_test.cpp
+  LIBS moodcam_alloc_counter moodcam_core moodcam_synthetic_face
+  LABEL qemu
+  TIMEOUT 900)
+if(TARGET moodcam-models)
+  add_dependencies(core_fit_test moodcam-models)
+endif()
+
 moodcam_test(one_euro_filter_test
   SOURCES core/face/one_euro_filter_test.cpp
   LIBS moodcam_core

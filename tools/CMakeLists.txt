@@ -21,6 +21,10 @@ add_library(moodcam_opencv_baseline STATIC bench/opencv_landmark_net.cpp)
 target_link_libraries(moodcam_opencv_baseline PUBLIC moodcam_core ${OpenCV_LIBS})
 target_include_directories(moodcam_opencv_baseline PUBLIC ${OpenCV_INCLUDE_DIRS})
 
+# Synthetic faces with known truth (fitting tests, benchmarks, demo clips).
+add_library(moodcam_synthetic_face STATIC synth/synthetic_face.cpp)
+target_link_libraries(moodcam_synthetic_face PUBLIC moodcam_core)
+
 add_executable(moodcam-landmarks landmarks/moodcam_landmarks.cpp)
 target_link_libraries(moodcam-landmarks PRIVATE moodcam_core moodcam_platform_vision ${OpenCV_LIBS})
 target_include_directories(moodcam-landmarks PRIVATE ${OpenCV_INCLUDE_DIRS})
@@ -55,7 +59,21 @@ if(NOT CMAKE_CROSSCOMPILING)
       ${MOODCAM_CALIBRATION_PHOTOS}
     COMMENT "Converting the face-api landmark model"
     VERBATIM)
-  add_custom_target(moodcam-models ALL DEPENDS ${MOODCAM_MODEL_DIR}/landmarks.mcm)
+
+  # The 3D face model (ICT Face Model Light from ../shared/assets) → face.mcm.
+  set(MOODCAM_FACE_MODEL_SOURCE "${PROJECT_SOURCE_DIR}/../shared/assets/ict-face-model-light" CACHE PATH "ICT Face Model folder")
+  add_executable(moodcam-import-face convert/import_face_model.cpp)
+  target_link_libraries(moodcam-import-face PRIVATE moodcam_core nlohmann_json::nlohmann_json)
+  file(GLOB MOODCAM_FACE_MODEL_FILES CONFIGURE_DEPENDS ${MOODCAM_FACE_MODEL_SOURCE}/*.obj ${MOODCAM_FACE_MODEL_SOURCE}/*.json
+       ${MOODCAM_FACE_MODEL_SOURCE}/expressions/*.obj ${MOODCAM_FACE_MODEL_SOURCE}/identities/*.obj)
+  add_custom_command(
+    OUTPUT ${MOODCAM_MODEL_DIR}/face.mcm
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_MODEL_DIR}
+    COMMAND moodcam-import-face --model ${MOODCAM_FACE_MODEL_SOURCE} --out ${MOODCAM_MODEL_DIR}/face.mcm
+    DEPENDS moodcam-import-face ${MOODCAM_FACE_MODEL_FILES}
+    COMMENT "Importing the ICT face model"
+    VERBATIM)
+  add_custom_target(moodcam-models ALL DEPENDS ${MOODCAM_MODEL_DIR}/landmarks.mcm ${MOODCAM_MODEL_DIR}/face.mcm)
 endif()
 
 if(MOODCAM_BUILD_BENCH)

@@ -1,0 +1,245 @@
+// The face fit against synthesis: random people, poses and expressions with known truth.
+#include "core/fit/face_fitter.hpp"
+
+#include "tests/support/alloc_counter.hpp"
+#include "tools/synth/synthetic_face.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <vector>
+
+namespace moodcam::fit {
+namespace {
+
+const std::string kFaceModel = std::string(MOODCAM_MODEL_DIR) + "/face.mcm";
+
+class FaceFitterTest : public ::testing::Test
+{
+protected:
+	static void SetUpTestSuite()
+	{
+		if (!std::filesystem::exists(kFaceModel))
+			return;
+		auto file = nn::ModelFile::readFile(kFaceModel);
+		auto model = file ? FaceModel::load(*file) : Result<FaceModel>(file.status());
+		if (model)
+			model_ = new FaceModel(std::move(*model));
+	}
+	static void TearDownTestSuite()
+	{
+		delete model_;
+		model_ = nullptr;
+	}
+	void SetUp() override
+	{
+		if (!model_)
+			GTEST_SKIP() << kFaceModel << " not built (the native build imports it)";
+	}
+	static FaceModel *model_;
+};
+
+FaceModel *FaceFitterTest::model_ = nullptr;
+
+TEST(FaceFitEuler, RoundTripsAndNamesTheAxes)
+{
+	for (float yaw : { -30.0f, 0.0f, 25.0f })
+		for (float pitch : { -20.0f, 10.0f })
+			for (float roll : { -15.0f, 5.0f }) {
+				float y, p, r;
+				eulerDegrees(rotationFromEuler(yaw, pitch, roll), y, p, r);
+				EXPECT_NEAR(y, yaw, 1e-3f);
+				EXPECT_NEAR(p, pitch, 1e-3f);
+				EXPECT_NEAR(r, roll, 1e-3f);
+			}
+	// Frontal: the face's +z (out of the face) points back at the camera (−z).
+	EXPECT_NEAR((rotationFromEuler(0, 0, 0) * Eigen::Vector3f::UnitZ()).z(), -1.0f, 1e-6f);
+	// Yaw turns the face's +z towards the camera's +x or −x, pitch towards ±y.
+	EXPECT_GT(std::fabs((rotationFromEuler(30, 0, 0) * Eigen::Vector3f::UnitZ()).x()), 0.4f);
+	EXPECT_GT(std::fabs((rotationFromEuler(0, 20, 0) * Eigen::Vector3f::UnitZ()).y()), 0.3f);
+}
+
+TEST(FaceFitSilhouette, FindsWhereTheSurfaceTurnsAway)
+{
+	// A row along a cylinder seen from the front: normals rotate from facing the camera to away.
+	std::array<Eigen::Vector3f, 5> pos, nrm;
+	for (int k = 0; k < 5; ++k) {
+		const float a = -0.6f + 0.3f * k; // 0.0 rad is perpendicular to the ray (at k = 2)
+		pos[k] = Eigen::Vector3f(0.0f, 0.0f, 50.0f);
+		nrm[k] = Eigen::Vector3f(std::cos(a), 0.0f, std::sin(a));
+	}
+	const ContourPoint cp = silhouettePoint(pos.data(), nrm.data(), 5);
+	EXPECT_EQ(cp.first, 1);
+	EXPECT_NEAR(cp.t, 1.0f, 1e-5f);
+	nrm[2] = Eigen::Vector3f(std::cos(-0.1f), 0.0f, std::sin(-0.1f)); // crossing moves to between 2 and 3
+	const ContourPoint c2 = silhouettePoint(pos.data(), nrm.data(), 5);
+	EXPECT_EQ(c2.first, 2);
+	EXPECT_GT(c2.t, 0.1f);
+	EXPECT_LT(c2.t, 0.6f);
+	for (auto &n : nrm)
+		n = -Eigen::Vector3f::UnitZ(); // all facing the camera: the last candidate
+	EXPECT_EQ(silhouettePoint(pos.data(), nrm.data(), 5).first, 4);
+}
+
+struct Errors {
+	std::vector<float> angleDeg; // |yaw|, |pitch|, |roll| errors
+	double expressionSq = 0.0;
+	int expressionCount = 0;
+	double reprojectionPx = 0.0;
+	int frames = 0;
+	float expressionRmse() const { return static_cast<float>(std::sqrt(expressionSq / std::max(expressionCount, 1))); }
+	float meanAngle() const
+	{
+		double s = 0;
+		for (float a : angleDeg)
+			s += a;
+		return static_cast<float>(s / std::max<std::size_t>(angleDeg.size(), 1));
+	}
+	float quantileAngle(double q) const
+	{
+		std::vector<float> a = angleDeg;
+		std::sort(a.begin(), a.end());
+		return a.empty() ? 0.0f : a[static_cast<std::size_t>(q * (a.size() - 1))];
+	}
+};
+
+// Each case: a random person performing 2 s (60 frames) between two random keyframes; the fit
+// calibrates over the first second and is scored on the second.
+Errors runCases(const FaceModel &model, int cases, const synth::PerformanceSettings &ps, const FitSettings &fs, unsigned seed)
+{
+	synth::FaceSynth synth(model, seed);
+	FaceFitter fitter;
+	EXPECT_TRUE(fitter.configure(model, fs, ps.width, ps.height));
+	Errors e;
+	for (int c = 0; c < cases; ++c) {
+		synth.newPerson();
+		fitter.reset();
+		const auto frames = synth.performance(60, ps);
+		for (int f = 0; f < static_cast<int>(frames.size()); ++f) {
+			FitResult r;
+			const bool ok = fitter.fit(frames[f].landmarks, r);
+			if (f < fs.initFrames)
+				continue;
+			EXPECT_TRUE(ok) << "case " << c << " frame " << f;
+			EXPECT_TRUE(r.calibrated);
+			e.angleDeg.push_back(std::fabs(r.yawDeg - frames[f].pose.yawDeg));
+			e.angleDeg.push_back(std::fabs(r.pitchDeg - frames[f].pose.pitchDeg));
+			e.angleDeg.push_back(std::fabs(r.rollDeg - frames[f].pose.rollDeg));
+			for (int j = 0; j < kNumExpressions; ++j)
+				if (model.expressionNames[j].rfind("eyeLook", 0) != 0) {
+					const double d = r.expression(j) - frames[f].expression(j);
+					e.expressionSq += d * d;
+					++e.expressionCount;
+				}
+			e.reprojectionPx += r.meanErrorPx;
+			++e.frames;
+		}
+	}
+	e.reprojectionPx /= std::max(e.frames, 1);
+	return e;
+}
+
+TEST_F(FaceFitterTest, RecoversPoseExpressionAndReprojectsAtTheNoiseLevel)
+{
+	synth::PerformanceSettings ps; // 640×480, f = 600 px, yaw ±30°, pitch ±20°, roll ±15°, 1 px noise
+	const FitSettings fs; // the shipped settings: focal length and identity estimated
+	const Errors e = runCases(*model_, 100, ps, fs, 2024);
+	const float rmse = e.expressionRmse(), mean = e.meanAngle(), q95 = e.quantileAngle(0.95), worst = e.quantileAngle(1.0);
+	RecordProperty("expression_rmse", std::to_string(rmse));
+	RecordProperty("angle_mean_deg", std::to_string(mean));
+	RecordProperty("angle_p95_deg", std::to_string(q95));
+	RecordProperty("angle_max_deg", std::to_string(worst));
+	RecordProperty("reprojection_px", std::to_string(e.reprojectionPx));
+	std::printf("100 cases, %d frames: angles mean %.2f°, 95%% %.2f°, max %.2f°; expression RMSE %.4f; reprojection "
+		    "%.3f px (noise alone: 1.25 px)\n",
+		    e.frames, mean, q95, worst, rmse, e.reprojectionPx);
+	EXPECT_EQ(e.frames, 100 * 30);
+	EXPECT_LE(mean, 1.0f);
+	EXPECT_LE(q95, 2.0f);
+	EXPECT_LE(rmse, 0.10f);
+	// 1 px per coordinate is 1.25 px of distance on average; the fit stays within 1.5× of it.
+	EXPECT_LE(e.reprojectionPx, 1.9);
+}
+
+TEST_F(FaceFitterTest, KnownPersonAndCameraExactLandmarks)
+{
+	// Without noise and with the identity and focal length known, what is left is the model's own
+	// ambiguity (distinct expressions that give the same landmarks): pose within a degree or so.
+	synth::PerformanceSettings ps;
+	ps.noisePx = 0.0f;
+	FitSettings fs;
+	synth::FaceSynth synth(*model_, 9);
+	FaceFitter fitter;
+	ASSERT_TRUE(fitter.configure(*model_, fs, ps.width, ps.height));
+	float worst = 0.0f;
+	double reprojection = 0.0;
+	for (int c = 0; c < 20; ++c) {
+		fitter.reset();
+		synth.newPerson();
+		IdentityVector u = IdentityVector::Zero();
+		for (int i = 0; i < model_->identityCount; ++i)
+			u(i) = synth.identity()[i];
+		fitter.setPerson(u, ps.focalPx);
+		for (const auto &f : synth.performance(10, ps)) {
+			FitResult r;
+			ASSERT_TRUE(fitter.fit(f.landmarks, r));
+			worst = std::max({ worst, std::fabs(r.yawDeg - f.pose.yawDeg), std::fabs(r.pitchDeg - f.pose.pitchDeg),
+					   std::fabs(r.rollDeg - f.pose.rollDeg) });
+			reprojection += r.meanErrorPx / 200.0;
+		}
+	}
+	std::printf("known person, exact landmarks: worst angle %.2f°, reprojection %.3f px\n", worst, reprojection);
+	EXPECT_LE(worst, 1.5f);
+	EXPECT_LE(reprojection, 0.5);
+}
+
+TEST_F(FaceFitterTest, FitAllocatesNothingAfterConfigure)
+{
+	synth::PerformanceSettings ps;
+	FitSettings fs;
+	fs.initFrames = 5;
+	synth::FaceSynth synth(*model_, 4);
+	synth.newPerson();
+	const auto frames = synth.performance(40, ps);
+	FaceFitter fitter;
+	ASSERT_TRUE(fitter.configure(*model_, fs, ps.width, ps.height));
+	FitResult r;
+	const long before = test::allocationCount();
+	for (const auto &f : frames)
+		fitter.fit(f.landmarks, r);
+	EXPECT_EQ(test::allocationCount() - before, 0);
+	EXPECT_TRUE(r.valid);
+}
+
+TEST_F(FaceFitterTest, RefusesWhatIsNotAFace)
+{
+	FaceFitter fitter;
+	ASSERT_TRUE(fitter.configure(*model_, {}, 640, 480));
+	FitResult r;
+	Landmarks nan {};
+	nan[10].x = std::numeric_limits<float>::quiet_NaN();
+	EXPECT_FALSE(fitter.fit(nan, r));
+	EXPECT_FALSE(r.valid);
+	Landmarks dot {};
+	for (auto &p : dot)
+		p = { 320.0f, 240.0f }; // every landmark on one pixel
+	EXPECT_FALSE(fitter.fit(dot, r));
+	// Scrambled landmarks: eyes where the chin should be.
+	synth::FaceSynth synth(*model_, 8);
+	synth::PerformanceSettings ps;
+	auto frames = synth.performance(1, ps);
+	Landmarks scrambled = frames[0].landmarks;
+	std::reverse(scrambled.begin(), scrambled.end());
+	EXPECT_FALSE(fitter.fit(scrambled, r));
+	// And a real face straight after is fitted.
+	EXPECT_TRUE(fitter.fit(frames[0].landmarks, r));
+	EXPECT_FALSE(fitter.configure(*model_, {}, 0, 480));
+	FitSettings bad;
+	bad.rounds = 0;
+	EXPECT_FALSE(fitter.configure(*model_, bad, 640, 480));
+}
+
+} // namespace
+} // namespace moodcam::fit
