@@ -13,6 +13,8 @@ add_library(moodcam_core STATIC
   fit/appearance.cpp
   fit/face_fitter.cpp
   fit/face_model.cpp
+  fit/fit_stage.cpp
+  fit/posed_face.cpp
   input/button_actions.cpp
   input/button_press.cpp
   nn/landmark_net.cpp

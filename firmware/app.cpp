@@ -142,6 +142,12 @@ int runApp(const std::vector<std::string> &args)
 	if (auto face = makeFaceStage(cfg.models); face) {
 		if (Status s = pipeline.addStage(std::move(face.value())); !s)
 			return fail(kExitUsage, s);
+		if (auto fit = makeFitStage(cfg.models); fit) {
+			if (Status s = pipeline.addStage(std::move(fit.value())); !s)
+				return fail(kExitUsage, s);
+		} else {
+			warn(fit.status().message() + "; landmarks only");
+		}
 	} else {
 		warn(face.status().message() + "; frames pass through unchanged");
 	}

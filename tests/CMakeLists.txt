@@ -110,6 +110,15 @@ moodcam_test(moodcam_landmarks_cli_test
 target_include_directories(moodcam_landmarks_cli_test PRIVATE ${OpenCV_INCLUDE_DIRS})
 add_dependencies(moodcam_landmarks_cli_test moodcam-landmarks)
 
+moodcam_test(moodcam_track_cli_test
+  SOURCES tools/moodcam_track_cli_test.cpp
+  LIBS moodcam_test_support ${OpenCV_LIBS}
+  LABEL qemu
+  TIMEOUT 300
+  ENV "${MOODCAM_CHILD_ENV}")
+target_include_directories(moodcam_track_cli_test PRIVATE ${OpenCV_INCLUDE_DIRS})
+add_dependencies(moodcam_track_cli_test moodcam-track moodcam-landmarks)
+
 # sd_notify through a real AF_UNIX socket (skips when built without libsystemd).
 moodcam_test(service_watchdog_test
   SOURCES firmware/service_watchdog_test.cpp

@@ -32,6 +32,14 @@ install(TARGETS moodcam-landmarks RUNTIME DESTINATION bin)
 target_compile_definitions(moodcam-landmarks PRIVATE
   MOODCAM_DEFAULT_MODEL="${MOODCAM_MODEL_DIR}/landmarks.mcm" MOODCAM_DEFAULT_DETECTOR="${MOODCAM_DETECTOR}")
 
+# moodcam-track: the 3D fit of a video or photo as CSV (and a mesh overlay).
+add_executable(moodcam-track track/moodcam_track.cpp)
+target_link_libraries(moodcam-track PRIVATE moodcam_core moodcam_platform_vision ${OpenCV_LIBS})
+target_include_directories(moodcam-track PRIVATE ${OpenCV_INCLUDE_DIRS})
+install(TARGETS moodcam-track RUNTIME DESTINATION bin)
+target_compile_definitions(moodcam-track PRIVATE
+  MOODCAM_DEFAULT_MODEL_DIR="${MOODCAM_MODEL_DIR}" MOODCAM_DEFAULT_DETECTOR="${MOODCAM_DETECTOR}")
+
 # moodcam-health: the verdict over the journal or a log file (runs on the box, from its timer).
 add_library(moodcam_health_check STATIC health/health_check.cpp)
 target_include_directories(moodcam_health_check PUBLIC ${PROJECT_SOURCE_DIR})
@@ -60,20 +68,20 @@ if(NOT CMAKE_CROSSCOMPILING)
     COMMENT "Converting the face-api landmark model"
     VERBATIM)
 
-  # The 3D face model (ICT Face Model Light from ../shared/assets) → face.mcm.
+  # The 3D face model (ICT Face Model Light from ../shared/assets) → face_model.mcm.
   set(MOODCAM_FACE_MODEL_SOURCE "${PROJECT_SOURCE_DIR}/../shared/assets/ict-face-model-light" CACHE PATH "ICT Face Model folder")
   add_executable(moodcam-import-face convert/import_face_model.cpp)
   target_link_libraries(moodcam-import-face PRIVATE moodcam_core nlohmann_json::nlohmann_json)
   file(GLOB MOODCAM_FACE_MODEL_FILES CONFIGURE_DEPENDS ${MOODCAM_FACE_MODEL_SOURCE}/*.obj ${MOODCAM_FACE_MODEL_SOURCE}/*.json
        ${MOODCAM_FACE_MODEL_SOURCE}/expressions/*.obj ${MOODCAM_FACE_MODEL_SOURCE}/identities/*.obj)
   add_custom_command(
-    OUTPUT ${MOODCAM_MODEL_DIR}/face.mcm
+    OUTPUT ${MOODCAM_MODEL_DIR}/face_model.mcm
     COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_MODEL_DIR}
-    COMMAND moodcam-import-face --model ${MOODCAM_FACE_MODEL_SOURCE} --out ${MOODCAM_MODEL_DIR}/face.mcm
+    COMMAND moodcam-import-face --model ${MOODCAM_FACE_MODEL_SOURCE} --out ${MOODCAM_MODEL_DIR}/face_model.mcm
     DEPENDS moodcam-import-face ${MOODCAM_FACE_MODEL_FILES}
     COMMENT "Importing the ICT face model"
     VERBATIM)
-  add_custom_target(moodcam-models ALL DEPENDS ${MOODCAM_MODEL_DIR}/landmarks.mcm ${MOODCAM_MODEL_DIR}/face.mcm)
+  add_custom_target(moodcam-models ALL DEPENDS ${MOODCAM_MODEL_DIR}/landmarks.mcm ${MOODCAM_MODEL_DIR}/face_model.mcm)
 endif()
 
 if(MOODCAM_BUILD_BENCH)

@@ -41,6 +41,18 @@ struct FitSettings {
 	bool slidingContour = true;
 	// Shapes held at zero: landmarks say nothing about gaze (eyeLook*).
 	bool fitGaze = false;
+
+	// For one still photo: the person is learnt from that frame alone and time is no object, so
+	// more rounds and weaker priors (the identity prior at the 1 px² landmark noise level).
+	static FitSettings photo() noexcept
+	{
+		FitSettings s;
+		s.initFrames = 1;
+		s.rounds = 10;
+		s.identityPrior = 1.0f;
+		s.expressionSparsity = 5.0f;
+		return s;
+	}
 };
 
 struct FitResult {
@@ -87,6 +99,8 @@ public:
 	int identityCount() const noexcept { return identityCount_; }
 	bool calibrated() const noexcept { return framesSeen_ >= settings_.initFrames; }
 	float focalPx() const noexcept { return focal_; }
+	int width() const noexcept { return width_; }
+	int height() const noexcept { return height_; }
 
 private:
 	using Basis3xE = Eigen::Matrix<float, 3, kNumExpressions>;

@@ -5,6 +5,8 @@
 #include "core/base/frame_pool.hpp"
 #include "core/base/status.hpp"
 #include "core/face/face_types.hpp"
+#include "core/fit/appearance.hpp"
+#include "core/fit/face_fitter.hpp"
 
 #include <cstdint>
 
@@ -26,6 +28,9 @@ struct FrameContext {
 	Frame *frame = nullptr;
 	bool effectApplied = false; // false: the original frame goes out unchanged
 	FaceResult face; // the "landmarks" stage's result
+	fit::FitResult fit; // the "fit" stage's: pose, camera, expression of the face
+	const fit::IdentityVector *identity = nullptr; // the person being fitted (set by "fit")
+	const fit::Appearance *appearance = nullptr; // albedo and lighting, once estimated
 };
 
 // A stage's own count for stats and health ("faces": 140).

@@ -14,7 +14,7 @@
 namespace moodcam::fit {
 namespace {
 
-const std::string kFaceModel = std::string(MOODCAM_MODEL_DIR) + "/face.mcm";
+const std::string kFaceModel = std::string(MOODCAM_MODEL_DIR) + "/face_model.mcm";
 
 class FaceFitterTest : public ::testing::Test
 {

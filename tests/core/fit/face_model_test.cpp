@@ -11,7 +11,7 @@
 namespace moodcam::fit {
 namespace {
 
-const std::string kFaceModel = std::string(MOODCAM_MODEL_DIR) + "/face.mcm";
+const std::string kFaceModel = std::string(MOODCAM_MODEL_DIR) + "/face_model.mcm";
 
 class FaceModelTest : public ::testing::Test
 {

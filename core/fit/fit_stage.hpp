@@ -1,0 +1,57 @@
+// The pipeline's "fit" stage: the 3D face fitted to each frame's landmarks, appearance once per person.
+#pragma once
+
+#include "core/fit/appearance.hpp"
+#include "core/fit/face_fitter.hpp"
+#include "core/fit/posed_face.hpp"
+#include "core/pipeline/stage.hpp"
+
+#include <atomic>
+#include <memory>
+
+namespace moodcam::fit {
+
+struct FitStageSettings {
+	FitSettings fit;
+	AppearanceSettings appearance;
+	int appearanceFrames = 3; // frames the appearance is estimated from, once the fit is calibrated
+	int appearanceEvery = 5; // taken this many frames apart (different poses and expressions)
+	double forgetAfterS = 2.0; // a face gone this long may be someone else: calibrate again
+};
+
+class FitStage final : public Stage
+{
+public:
+	explicit FitStage(std::unique_ptr<FaceModel> model, const FitStageSettings &settings = {});
+
+	const char *name() const noexcept override { return "fit"; }
+	Status configure(const PipelineSettings &settings) override;
+	// Fits ctx.face's landmarks into ctx.fit. While a person is new, the first frames also
+	// estimate the identity and focal length (FitSettings::initFrames) and then the appearance
+	// (appearanceFrames); that phase allocates, the steady state does not.
+	void process(FrameContext &ctx) noexcept override;
+	// "fits": frames fitted; "calibrations": people calibrated; "appearances": appearances estimated.
+	int counters(StageCounter *out, int max) const noexcept override;
+
+	const FaceModel &model() const noexcept { return *model_; }
+	const FaceFitter &fitter() const noexcept { return fitter_; }
+	const Appearance &appearance() const noexcept { return appearance_; }
+
+private:
+	void collectAppearance(FrameContext &ctx) noexcept;
+
+	std::unique_ptr<FaceModel> model_;
+	FitStageSettings settings_;
+	FaceFitter fitter_;
+	PosedFace posed_;
+	render::Rasterizer rasterizer_;
+	render::GBuffer gbuffer_;
+	AppearanceEstimator estimator_;
+	Appearance appearance_;
+	int width_ = 0, height_ = 0;
+	int lostFrames_ = 0, forgetFrames_ = 60, sinceSample_ = 0;
+	bool wasCalibrated_ = false;
+	std::atomic<std::int64_t> fits_ { 0 }, calibrations_ { 0 }, appearances_ { 0 };
+};
+
+} // namespace moodcam::fit
