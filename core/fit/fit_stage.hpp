@@ -11,9 +11,18 @@
 
 namespace moodcam::fit {
 
+// Camera frames mix the face with hair and background at the mesh's edge and the fitted normals
+// are approximate: a firmer ridge on the lighting's shape than synthetic renders need.
+inline AppearanceSettings cameraAppearanceSettings() noexcept
+{
+	AppearanceSettings s;
+	s.lightingRegularisation = 1e-2f;
+	return s;
+}
+
 struct FitStageSettings {
 	FitSettings fit;
-	AppearanceSettings appearance;
+	AppearanceSettings appearance = cameraAppearanceSettings();
 	int appearanceFrames = 3; // frames the appearance is estimated from, once the fit is calibrated
 	int appearanceEvery = 5; // taken this many frames apart (different poses and expressions)
 	double forgetAfterS = 2.0; // a face gone this long may be someone else: calibrate again
