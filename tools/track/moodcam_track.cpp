@@ -8,6 +8,7 @@
 #include "core/fit/face_fitter.hpp"
 #include "core/fit/posed_face.hpp"
 #include "core/nn/model_file.hpp"
+#include "core/render/rasterizer.hpp"
 #include "platform/vision/cascade_face_detector.hpp"
 
 #include <opencv2/imgcodecs.hpp>
@@ -54,29 +55,27 @@ bool isImage(const std::string &path)
 	return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".ppm";
 }
 
-// The fitted mesh as a thin wireframe, the detected landmarks (red) and the fitted ones (green).
-void drawFit(cv::Mat &img, const fit::FaceModel &model, const fit::PosedFace &posed, const fit::FitResult &r, const FaceResult &face)
+// The fitted mesh shaded grey (rasterized, half transparent), the detected landmarks (red) and
+// the fitted ones (green).
+void drawFit(cv::Mat &img, const fit::PosedFace &posed, const fit::FitResult &r, const FaceResult &face,
+	     const render::Rasterizer &rasterizer, render::GBuffer &gbuffer)
 {
-	const render::Camera cam = fit::PosedFace::camera(r, img.cols, img.rows);
-	const auto px = [&](const Eigen::Vector3f &p) {
-		return cv::Point2f(cam.focalPx * p.x() / p.z() + cam.cx, cam.focalPx * p.y() / p.z() + cam.cy);
-	};
-	cv::Mat lines = img.clone();
-	const auto pos = posed.positions();
-	for (const render::Triangle &t : model.triangles) {
-		// Only triangles facing the camera: the far side would clutter the picture.
-		const Eigen::Vector3f n = (pos[t[1]] - pos[t[0]]).cross(pos[t[2]] - pos[t[0]]);
-		if (n.dot(pos[t[0]]) >= 0.0f)
-			continue;
-		const cv::Point2f a = px(pos[t[0]]), b = px(pos[t[1]]), c = px(pos[t[2]]);
-		cv::line(lines, a, b, cv::Scalar(80, 255, 80), 1, cv::LINE_AA);
-		cv::line(lines, b, c, cv::Scalar(80, 255, 80), 1, cv::LINE_AA);
-	}
-	cv::addWeighted(lines, 0.45, img, 0.55, 0.0, img);
+	rasterizer.rasterize(posed.view(), fit::PosedFace::camera(r, img.cols, img.rows), gbuffer);
+	const Eigen::Vector3f light = Eigen::Vector3f(-0.4f, -0.5f, -1.0f).normalized(); // towards the upper left
+	for (int y = 0; y < img.rows; ++y)
+		for (int x = 0; x < img.cols; ++x) {
+			if (!gbuffer.covered(x, y))
+				continue;
+			const float shade = 0.25f + 0.75f * std::max(0.0f, gbuffer.normal[gbuffer.index(x, y)].dot(light));
+			cv::Vec3b &p = img.at<cv::Vec3b>(y, x);
+			for (int c = 0; c < 3; ++c)
+				p[c] = static_cast<unsigned char>(0.45f * p[c] + 0.55f * 235.0f * shade);
+		}
+	const int radius = std::max(1, img.cols / 400);
 	for (int l = 0; l < kNumLandmarks; ++l) {
-		cv::circle(img, { static_cast<int>(face.landmarks[l].x), static_cast<int>(face.landmarks[l].y) }, 2, cv::Scalar(0, 0, 255),
-			   cv::FILLED, cv::LINE_AA);
-		cv::circle(img, { static_cast<int>(r.projected[l].x), static_cast<int>(r.projected[l].y) }, 2, cv::Scalar(0, 255, 0),
+		cv::circle(img, { static_cast<int>(face.landmarks[l].x), static_cast<int>(face.landmarks[l].y) }, radius,
+			   cv::Scalar(0, 0, 255), cv::FILLED, cv::LINE_AA);
+		cv::circle(img, { static_cast<int>(r.projected[l].x), static_cast<int>(r.projected[l].y) }, radius, cv::Scalar(0, 255, 0),
 			   cv::FILLED, cv::LINE_AA);
 	}
 }
@@ -164,6 +163,11 @@ int main(int argc, char **argv)
 	fit::PosedFace posed;
 	if (Status s = posed.configure(*model); !s)
 		die(s.message());
+	render::Rasterizer rasterizer;
+	if (Status s = rasterizer.configure(frame.cols, frame.rows); !s)
+		die(s.message());
+	render::GBuffer gbuffer;
+	gbuffer.resize(frame.cols, frame.rows);
 
 	std::ofstream csv(a.out);
 	if (!csv)
@@ -210,7 +214,7 @@ int main(int argc, char **argv)
 		if (!a.draw.empty()) {
 			if (ok) {
 				posed.pose(fitter.identity(), r.expression, r);
-				drawFit(frame, *model, posed, r, face);
+				drawFit(frame, posed, r, face, rasterizer, gbuffer);
 			}
 			if (still) {
 				if (!cv::imwrite(a.draw, frame))
