@@ -90,6 +90,16 @@ if(TARGET moodcam-models)
   add_dependencies(core_fit_test moodcam-models)
 endif()
 
+# The statistical acceptance run of the fit (Release, this machine): 100 synthetic people.
+moodcam_test(face_fit_acceptance_test
+  SOURCES core/fit/face_fit_acceptance_test.cpp
+  LIBS moodcam_core moodcam_synthetic_face
+  LABEL host
+  TIMEOUT 900)
+if(TARGET moodcam-models)
+  add_dependencies(face_fit_acceptance_test moodcam-models)
+endif()
+
 moodcam_test(one_euro_filter_test
   SOURCES core/face/one_euro_filter_test.cpp
   LIBS moodcam_core

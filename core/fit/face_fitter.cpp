@@ -448,7 +448,7 @@ float FaceFitter::estimateFocal(const Landmarks &q, std::array<double, kFocalCan
 	const double priorF = settings_.focalPriorFraction * static_cast<double>(width_);
 	for (int k = 0; k < kFocalCandidates; ++k) {
 		const double d = std::log(focalCandidates_[k] / priorF);
-		total[k] = focalError_[k] + errors[k] + (framesSeen_ + 1) * settings_.focalPrior * scale2_ * d * d;
+		total[k] = focalError_[k] + errors[k] + (framesSeen_ / 3 + 1) * settings_.focalPrior * scale2_ * d * d;
 	}
 	int best = 0;
 	for (int k = 1; k < kFocalCandidates; ++k)
@@ -499,7 +499,10 @@ bool FaceFitter::fit(const Landmarks &q, FitResult &out) noexcept
 	const float focalBefore = focal_;
 	fitFrame(q, calibrating);
 	std::array<double, kFocalCandidates> focalErrors {};
-	if (calibrating && settings_.focalPx <= 0.0f) {
+	// The focal length is scored on every third calibration frame: ten frames of evidence in the
+	// first second, at a third of the cost.
+	const bool scoreFocal = calibrating && settings_.focalPx <= 0.0f && framesSeen_ % 3 == 0;
+	if (scoreFocal) {
 		const float f = estimateFocal(q, focalErrors);
 		translation_.z() *= f / focal_;
 		focal_ = f;

@@ -1,0 +1,116 @@
+// The fit's acceptance by synthesis: 100 random people, poses and expressions with known truth.
+// A statistical run over 6,000 frames: it runs in the Release build (label host); the sanitizer
+// build and qemu run the fitter through the smaller tests of face_fitter_test.cpp.
+#include "core/fit/face_fitter.hpp"
+
+#include "tools/synth/synthetic_face.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <vector>
+
+namespace moodcam::fit {
+namespace {
+
+const std::string kFaceModel = std::string(MOODCAM_MODEL_DIR) + "/face_model.mcm";
+
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+
+struct Errors {
+	std::vector<float> angleDeg; // |yaw|, |pitch|, |roll| errors
+	double expressionSq = 0.0;
+	int expressionCount = 0;
+	double reprojectionPx = 0.0;
+	int frames = 0;
+	float expressionRmse() const { return static_cast<float>(std::sqrt(expressionSq / std::max(expressionCount, 1))); }
+	float meanAngle() const
+	{
+		double s = 0;
+		for (float a : angleDeg)
+			s += a;
+		return static_cast<float>(s / std::max<std::size_t>(angleDeg.size(), 1));
+	}
+	float quantileAngle(double q) const
+	{
+		std::vector<float> a = angleDeg;
+		std::sort(a.begin(), a.end());
+		return a.empty() ? 0.0f : a[static_cast<std::size_t>(q * (a.size() - 1))];
+	}
+};
+
+// Each case: a random person performing 2 s (60 frames) between two random keyframes; the fit
+// calibrates over the first second and is scored on the second.
+Errors runCases(const FaceModel &model, int cases, const synth::PerformanceSettings &ps, const FitSettings &fs, unsigned seed)
+{
+	synth::FaceSynth synth(model, seed);
+	FaceFitter fitter;
+	EXPECT_TRUE(fitter.configure(model, fs, ps.width, ps.height));
+	Errors e;
+	for (int c = 0; c < cases; ++c) {
+		synth.newPerson();
+		fitter.reset();
+		const auto frames = synth.performance(60, ps);
+		for (int f = 0; f < static_cast<int>(frames.size()); ++f) {
+			FitResult r;
+			const bool ok = fitter.fit(frames[f].landmarks, r);
+			if (f < fs.initFrames)
+				continue;
+			EXPECT_TRUE(ok) << "case " << c << " frame " << f;
+			EXPECT_TRUE(r.calibrated);
+			e.angleDeg.push_back(std::fabs(r.yawDeg - frames[f].pose.yawDeg));
+			e.angleDeg.push_back(std::fabs(r.pitchDeg - frames[f].pose.pitchDeg));
+			e.angleDeg.push_back(std::fabs(r.rollDeg - frames[f].pose.rollDeg));
+			for (int j = 0; j < kNumExpressions; ++j)
+				if (model.expressionNames[j].rfind("eyeLook", 0) != 0) {
+					const double d = r.expression(j) - frames[f].expression(j);
+					e.expressionSq += d * d;
+					++e.expressionCount;
+				}
+			e.reprojectionPx += r.meanErrorPx;
+			++e.frames;
+		}
+	}
+	e.reprojectionPx /= std::max(e.frames, 1);
+	return e;
+}
+
+TEST(FaceFitAcceptance, RecoversPoseExpressionAndReprojectsAtTheNoiseLevel)
+{
+	if (kSanitized)
+		GTEST_SKIP() << "a statistical run: the Release build runs it";
+	if (!std::filesystem::exists(kFaceModel))
+		GTEST_SKIP() << kFaceModel << " not built (the native build imports it)";
+	auto file = nn::ModelFile::readFile(kFaceModel);
+	ASSERT_TRUE(file) << file.status().message();
+	auto model = FaceModel::load(*file);
+	ASSERT_TRUE(model) << model.status().message();
+	synth::PerformanceSettings ps; // 640×480, f = 600 px, yaw ±30°, pitch ±20°, roll ±15°, 1 px noise
+	const FitSettings fs; // the shipped settings: focal length and identity estimated
+	const Errors e = runCases(*model, 100, ps, fs, 2024);
+	const float rmse = e.expressionRmse(), mean = e.meanAngle(), q95 = e.quantileAngle(0.95), worst = e.quantileAngle(1.0);
+	RecordProperty("expression_rmse", std::to_string(rmse));
+	RecordProperty("angle_mean_deg", std::to_string(mean));
+	RecordProperty("angle_p95_deg", std::to_string(q95));
+	RecordProperty("angle_max_deg", std::to_string(worst));
+	RecordProperty("reprojection_px", std::to_string(e.reprojectionPx));
+	std::printf("100 cases, %d frames: angles mean %.2f°, 95%% %.2f°, max %.2f°; expression RMSE %.4f; reprojection "
+		    "%.3f px (noise alone: 1.25 px)\n",
+		    e.frames, mean, q95, worst, rmse, e.reprojectionPx);
+	EXPECT_EQ(e.frames, 100 * 30);
+	EXPECT_LE(mean, 1.0f);
+	EXPECT_LE(q95, 2.0f);
+	EXPECT_LE(rmse, 0.10f);
+	// 1 px per coordinate is 1.25 px of distance on average; the fit stays within 1.5× of it.
+	EXPECT_LE(e.reprojectionPx, 1.9);
+}
+
+} // namespace
+} // namespace moodcam::fit
