@@ -10,15 +10,6 @@ namespace moodcam {
 
 namespace {
 
-Point2f mean(const Landmarks &l, int first, int last) noexcept
-{
-	Point2f m;
-	for (int i = first; i <= last; ++i)
-		m.x += l[i].x, m.y += l[i].y;
-	const float n = static_cast<float>(last - first + 1);
-	return { m.x / n, m.y / n };
-}
-
 // 1 inside [lo, hi], falling linearly to 0 over `margin` (default: half the window) on either side.
 float window(float v, float lo, float hi, float margin = -1.0f) noexcept
 {
@@ -37,13 +28,15 @@ float window(float v, float lo, float hi, float margin = -1.0f) noexcept
 
 float interOcularDistance(const Landmarks &l) noexcept
 {
-	const Point2f r = mean(l, ibug::kRightEyeFirst, ibug::kRightEyeLast), e = mean(l, ibug::kLeftEyeFirst, ibug::kLeftEyeLast);
+	const Point2f r = meanPoint(l, ibug::kRightEyeFirst, ibug::kRightEyeLast),
+		      e = meanPoint(l, ibug::kLeftEyeFirst, ibug::kLeftEyeLast);
 	return std::hypot(e.x - r.x, e.y - r.y);
 }
 
 float landmarkPlausibility(const Landmarks &l, const FaceSquare &sq) noexcept
 {
-	const Point2f er = mean(l, ibug::kRightEyeFirst, ibug::kRightEyeLast), el = mean(l, ibug::kLeftEyeFirst, ibug::kLeftEyeLast);
+	const Point2f er = meanPoint(l, ibug::kRightEyeFirst, ibug::kRightEyeLast),
+		      el = meanPoint(l, ibug::kLeftEyeFirst, ibug::kLeftEyeLast);
 	const float iod = std::hypot(el.x - er.x, el.y - er.y);
 	if (!(iod > 1e-3f) || !(sq.side > 0.0f))
 		return 0.0f;

@@ -45,6 +45,16 @@ struct FaceResult {
 	float confidence = 0.0f; // 0..1; below the tracker's threshold the face counts as lost
 };
 
+// Mean of landmarks first..last (inclusive), e.g. an eye's centre.
+inline Point2f meanPoint(const Landmarks &l, int first, int last) noexcept
+{
+	Point2f m;
+	for (int i = first; i <= last; ++i)
+		m.x += l[i].x, m.y += l[i].y;
+	const float n = static_cast<float>(last - first + 1);
+	return { m.x / n, m.y / n };
+}
+
 // iBUG-68 index ranges used by geometry checks.
 namespace ibug {
 inline constexpr int kJawFirst = 0, kJawLast = 16;

@@ -1,6 +1,7 @@
 // Block coordinate descent of the face fit: Gauss-Newton pose, linear identity, box-constrained expression.
 #include "core/fit/face_fitter.hpp"
 
+#include "core/face/face_tracker.hpp"
 #include "core/fit/box_qp.hpp"
 
 #include <Eigen/Cholesky>
@@ -32,15 +33,6 @@ Eigen::Matrix3f skew(const Eigen::Vector3f &v) noexcept
 	Eigen::Matrix3f s;
 	s << 0.0f, -v.z(), v.y(), v.z(), 0.0f, -v.x(), -v.y(), v.x(), 0.0f;
 	return s;
-}
-
-Point2f eyeCentre(const Landmarks &q, int first, int last) noexcept
-{
-	Point2f c;
-	for (int i = first; i <= last; ++i)
-		c.x += q[i].x, c.y += q[i].y;
-	const float n = static_cast<float>(last - first + 1);
-	return { c.x / n, c.y / n };
 }
 
 } // namespace
@@ -385,8 +377,8 @@ void FaceFitter::identityStep(const Landmarks &q, bool commit) noexcept
 void FaceFitter::initialPose(const Landmarks &q) noexcept
 {
 	// Frontal, rolled like the eye line, at the distance that gives the eyes their size.
-	const Point2f er = eyeCentre(q, ibug::kRightEyeFirst, ibug::kRightEyeLast);
-	const Point2f el = eyeCentre(q, ibug::kLeftEyeFirst, ibug::kLeftEyeLast);
+	const Point2f er = meanPoint(q, ibug::kRightEyeFirst, ibug::kRightEyeLast);
+	const Point2f el = meanPoint(q, ibug::kLeftEyeFirst, ibug::kLeftEyeLast);
 	Eigen::Vector3f mr = Eigen::Vector3f::Zero(), ml = Eigen::Vector3f::Zero();
 	for (int i = ibug::kRightEyeFirst; i <= ibug::kRightEyeLast; ++i)
 		mr += points_[i].base / 6.0f;
@@ -486,9 +478,7 @@ bool FaceFitter::fit(const Landmarks &q, FitResult &out) noexcept
 	for (const Point2f &p : q)
 		if (!std::isfinite(p.x) || !std::isfinite(p.y))
 			return reject();
-	const Point2f er = eyeCentre(q, ibug::kRightEyeFirst, ibug::kRightEyeLast);
-	const Point2f el = eyeCentre(q, ibug::kLeftEyeFirst, ibug::kLeftEyeLast);
-	const float iod = std::hypot(el.x - er.x, el.y - er.y);
+	const float iod = interOcularDistance(q);
 	if (iod < 4.0f)
 		return reject();
 	scale2_ = (iod / 100.0f) * (iod / 100.0f);

@@ -7,6 +7,7 @@
 #include "core/base/owned_image.hpp"
 #include "core/render/rasterizer.hpp"
 #include "tests/support/alloc_counter.hpp"
+#include "tests/support/test_meshes.hpp"
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
@@ -31,57 +32,7 @@ constexpr float kPi = std::numbers::pi_v<float>;
 constexpr int kWidth = 640;
 constexpr int kHeight = 480;
 
-struct TestMesh {
-	std::vector<Eigen::Vector3f> positions;
-	std::vector<Eigen::Vector3f> normals;
-	std::vector<Triangle> triangles;
-	std::vector<Triangle> triangleUvs;
-	std::vector<Eigen::Vector2f> uvs;
-
-	MeshView view() const { return { positions, normals, triangles, triangleUvs, uvs }; }
-};
-
-// A UV ellipsoid centred at the origin (radii per axis), seam at the back: direction(θ, φ) =
-// (−sinθ sinφ, −cosθ, sinθ cosφ), θ = 0 at the top (−y), φ = π facing the camera; u = φ/2π,
-// v = 1 − θ/π. Triangles counter-clockwise from outside.
-TestMesh makeEllipsoid(const Eigen::Vector3f &radii, int nLon, int nLat)
-{
-	TestMesh m;
-	const auto direction = [](float theta, float phi) {
-		return Eigen::Vector3f(-std::sin(theta) * std::sin(phi), -std::cos(theta), std::sin(theta) * std::cos(phi));
-	};
-	const int bottom = 1 + (nLat - 1) * nLon;
-	m.positions.resize(bottom + 1);
-	m.positions[0] = radii.cwiseProduct(direction(0.0f, 0.0f));
-	m.positions[bottom] = radii.cwiseProduct(direction(kPi, 0.0f));
-	for (int j = 1; j < nLat; ++j)
-		for (int i = 0; i < nLon; ++i)
-			m.positions[1 + (j - 1) * nLon + i] = radii.cwiseProduct(direction(kPi * j / nLat, 2.0f * kPi * i / nLon));
-	for (int j = 0; j <= nLat; ++j)
-		for (int i = 0; i <= nLon; ++i) {
-			const float u = (j == 0 || j == nLat) ? (i + 0.5f) / nLon : static_cast<float>(i) / nLon;
-			m.uvs.emplace_back(u, 1.0f - static_cast<float>(j) / nLat);
-		}
-	const auto pos = [&](int j, int i) { return j == 0 ? 0 : (j == nLat ? bottom : 1 + (j - 1) * nLon + i % nLon); };
-	const auto uv = [&](int j, int i) { return j * (nLon + 1) + i; };
-	const auto add = [&](Triangle t, Triangle tuv) {
-		const Eigen::Vector3f n = (m.positions[t[1]] - m.positions[t[0]]).cross(m.positions[t[2]] - m.positions[t[0]]);
-		if (n.dot(m.positions[t[0]] + m.positions[t[1]] + m.positions[t[2]]) < 0.0f) {
-			std::swap(t[1], t[2]);
-			std::swap(tuv[1], tuv[2]);
-		}
-		m.triangles.push_back(t);
-		m.triangleUvs.push_back(tuv);
-	};
-	for (int j = 0; j < nLat; ++j)
-		for (int i = 0; i < nLon; ++i) {
-			if (j > 0)
-				add({ pos(j, i), pos(j, i + 1), pos(j + 1, i) }, { uv(j, i), uv(j, i + 1), uv(j + 1, i) });
-			if (j < nLat - 1)
-				add({ pos(j, i + 1), pos(j + 1, i + 1), pos(j + 1, i) }, { uv(j, i + 1), uv(j + 1, i + 1), uv(j + 1, i) });
-		}
-	return m;
-}
+using test::TestMesh;
 
 // The head turned by yawRad about the vertical axis, then pitchRad about the horizontal one, and
 // moved to `at`; normals recomputed.
@@ -187,7 +138,7 @@ protected:
 	Camera camera_;
 	render::Rasterizer rasterizer_;
 	// About 195 × 245 pixels at 50 cm: the size of a face in a 640 × 480 call.
-	const TestMesh head_ = makeEllipsoid({ 8.0f, 10.0f, 9.0f }, 64, 32);
+	const TestMesh head_ = test::makeEllipsoid(Eigen::Vector3f::Zero(), { 8.0f, 10.0f, 9.0f }, 64, 32);
 	const Appearance truth_ = trueAppearance(256);
 };
 
