@@ -3,10 +3,11 @@
 // Camera model (paper Eq. 1 with a pinhole): a model point S (cm, +y up, +z out of the face) lands at
 // P = R·S + T in camera space (x right, y down, z forward) and at p = f·(Px/Pz, Py/Pz) + (cx, cy) in
 // the image. R includes the flip diag(1, −1, −1) that turns a frontal face towards the camera.
-// Energy per frame, minimised by block coordinate descent (pose ↔ identity ↔ expression):
-//   E = Σ_l w_l ‖p_l(R, T, u, v) − q_l‖² + λ_v‖v‖² + λ_t‖v − v_prev‖² + λ_u‖u‖²,  0 ≤ v ≤ 1,
+// Energy per frame, minimised by block coordinate descent (pose; then pose + identity while
+// calibrating; then pose + expression as one box-constrained Gauss-Newton step):
+//   E = Σ_l w_l ‖p_l(R, T, u, v) − q_l‖² + λ_v‖v‖² + λ₁Σv + λ_t‖v − v_prev‖² + λ_u‖u‖²,  0 ≤ v ≤ 1,
 // q_l the detected landmarks [68×2 px], u [n] identity in standard deviations, v [53] expression.
-// The jaw landmarks 0..16 use the contour candidate on the silhouette for the current pose.
+// The jaw landmarks 0..16 sit on the silhouette of their contour row for the current pose.
 #pragma once
 
 #include "core/face/face_types.hpp"

@@ -272,8 +272,26 @@ TEST(MoodcamCli, DemoClipTracksTheFaceInEveryFrame)
 	const ProcessResult r = runMoodcam({ "--input", demo, "--output", "null", "--model-dir", MOODCAM_MODEL_DIR, "--stats" });
 	ASSERT_EQ(r.exitCode, 0) << r.err;
 	EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
-	// One detection on the first frame, then tracked to the end.
+	// One detection on the first frame, then tracked to the end; fitted in every frame, one person
+	// calibrated and their appearance estimated.
 	EXPECT_NE(r.out.find("\"faces\":150,\"detector_runs\":1}"), std::string::npos) << r.out;
+	EXPECT_NE(r.out.find("\"fits\":150,\"calibrations\":1,\"appearances\":1}"), std::string::npos) << r.out;
+}
+
+TEST(MoodcamCli, MissingFaceModelTurnsOnlyTheFitOff)
+{
+	if (!std::filesystem::exists(MOODCAM_MODEL_DIR "/landmarks.mcm"))
+		GTEST_SKIP() << "needs the converted landmark model (native build)";
+	TempDir dir;
+	std::filesystem::create_directories(dir / "m");
+	std::filesystem::copy_file(MOODCAM_MODEL_DIR "/landmarks.mcm", dir / "m/landmarks.mcm");
+	const ProcessResult r = runMoodcam({ "--frames", "3", "--size", "64x48", "--model-dir", dir / "m", "--output", "null", "--stats" });
+	ASSERT_EQ(r.exitCode, 0) << r.err;
+	EXPECT_NE(r.err.find("warning: 3D fit off: model '" + (dir / "m/face_model.mcm") + "': cannot open"), std::string::npos) << r.err;
+	EXPECT_NE(r.err.find("landmarks only"), std::string::npos) << r.err;
+	EXPECT_NE(r.out.find("\"landmarks\""), std::string::npos) << r.out;
+	EXPECT_EQ(r.out.find("\"fit\""), std::string::npos) << r.out;
+	EXPECT_NE(r.out.find("\"frames_out\":3,"), std::string::npos) << r.out;
 }
 
 TEST(MoodcamCli, MissingOrCorruptModelPassesFramesThroughWithAWarning)
