@@ -113,13 +113,11 @@ Status FaceFitter::configure(const FaceModel &model, const FitSettings &settings
 			p.identity.col(i) = model.identityDelta(i, vertex);
 		p.base = p.neutral;
 		points_.push_back(p);
-		pointVertex_.push_back(vertex);
 		pointTriangles_.insert(pointTriangles_.end(), vertexTriangles[vertex].begin(), vertexTriangles[vertex].end());
 		pointTriangleStart_.push_back(static_cast<int>(pointTriangles_.size()));
 		return static_cast<int>(points_.size()) - 1;
 	};
 	points_.clear();
-	pointVertex_.clear();
 	pointTriangles_.clear();
 	pointTriangleStart_.assign(1, 0);
 	for (int l = 0; l < kNumLandmarks; ++l)
@@ -224,7 +222,6 @@ void FaceFitter::chooseContour() noexcept
 		blend.identity = s * a.identity + t * b.identity;
 		blend.base = s * a.base + t * b.base;
 		active_[j] = blendedFirst_ + j;
-		pointVertex_[blendedFirst_ + j] = pointVertex_[contourPoints_[j][t < 0.5f ? cp.first : std::min(cp.first + 1, n - 1)]];
 	}
 }
 
@@ -504,7 +501,6 @@ bool FaceFitter::fit(const Landmarks &q, FitResult &out) noexcept
 	float sum = 0.0f;
 	for (int l = 0; l < kNumLandmarks; ++l) {
 		sum += std::hypot(out.projected[l].x - q[l].x, out.projected[l].y - q[l].y);
-		out.vertices[l] = pointVertex_[active_[l]];
 	}
 	out.meanErrorPx = sum / kNumLandmarks;
 	// A fit that cannot explain the landmarks to a tenth of the eye distance is not a face: start over.

@@ -63,7 +63,6 @@ struct FitResult {
 	float focalPx = 0.0f;
 	float yawDeg = 0.0f, pitchDeg = 0.0f, rollDeg = 0.0f; // head rotation, frontal = 0
 	ExpressionVector expression = ExpressionVector::Zero();
-	std::array<int, kNumLandmarks> vertices {}; // nearest model vertex of each landmark this frame
 	Landmarks projected {}; // the fitted landmarks, px
 	float meanErrorPx = 0.0f; // mean distance between projected and detected landmarks
 	bool calibrated = false; // identity and focal frozen
@@ -138,7 +137,6 @@ private:
 	std::array<int, kNumContourLandmarks> contourCount_ {};
 	std::array<int, kNumLandmarks> active_ {}; // index into points_ for each landmark
 	int blendedFirst_ = 0; // index in points_ of the blended contour point of jaw landmark 0
-	std::vector<int> pointVertex_;
 	std::array<float, kNumLandmarks> weight_ {};
 	ExpressionVector lo_ = ExpressionVector::Zero(), hi_ = ExpressionVector::Ones(); // box; gaze held at 0
 
@@ -162,7 +160,6 @@ private:
 
 	// Scratch (members, so fit() allocates nothing).
 	std::array<Eigen::Vector3f, kNumLandmarks> shape_ {};
-	Eigen::Matrix<float, kResiduals, kNumExpressions> jacobianV_;
 	Eigen::Matrix<float, kResiduals, kMaxIdentityModes> jacobianU_;
 	Eigen::Matrix<float, kResiduals, 1> residual_;
 };
