@@ -18,6 +18,7 @@ add_library(moodcam_core STATIC
   input/button_actions.cpp
   input/button_press.cpp
   nn/landmark_net.cpp
+  nn/mlp.cpp
   nn/model_file.cpp
   nn/kernels/reference/reference_kernels.cpp
   nn/kernels/neon/neon_kernels.cpp

@@ -52,7 +52,7 @@ moodcam_test(core_pipeline_test
   LABEL qemu)
 
 moodcam_test(core_nn_test
-  SOURCES core/nn/kernels_test.cpp core/nn/model_file_test.cpp
+  SOURCES core/nn/kernels_test.cpp core/nn/mlp_test.cpp core/nn/model_file_test.cpp
   LIBS moodcam_core
   LABEL qemu
   TIMEOUT 300)

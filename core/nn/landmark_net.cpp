@@ -15,18 +15,6 @@ std::string faceApiName(int block, int conv, const char *what)
 	return "dense" + std::to_string(block) + "/conv" + std::to_string(conv) + "/" + what;
 }
 
-Result<std::vector<float>> floats(const ModelFile &m, const std::string &name, const std::vector<int> &shape)
-{
-	auto t = m.expect(name, DType::F32, shape);
-	if (!t)
-		return t.status();
-	auto v = (*t)->as<float>();
-	for (float x : v)
-		if (!std::isfinite(x))
-			return invalidArgument("model '" + m.source() + "': tensor '" + name + "' holds a non-finite value");
-	return std::vector<float>(v.begin(), v.end());
-}
-
 float maxAbs(const std::vector<float> &v, std::size_t n)
 {
 	float m = 0.0f;
@@ -129,30 +117,30 @@ Result<LandmarkNetF32> LandmarkNetF32::load(const ModelFile &m)
 			Conv &c = net.convs_[b][l];
 			const int cin = l == 0 ? spec.cin : spec.cout;
 			if (b == 0 && l == 0) {
-				auto f = floats(m, faceApiName(b, l, "filters"), { 3, 3, 3, spec.cout });
+				auto f = readFloats(m, faceApiName(b, l, "filters"), { 3, 3, 3, spec.cout });
 				if (!f)
 					return f.status();
 				c.weights = std::move(*f);
 			} else {
-				auto d = floats(m, faceApiName(b, l, "depthwise_filter"), { 3, 3, cin, 1 });
+				auto d = readFloats(m, faceApiName(b, l, "depthwise_filter"), { 3, 3, cin, 1 });
 				if (!d)
 					return d.status();
-				auto p = floats(m, faceApiName(b, l, "pointwise_filter"), { 1, 1, cin, spec.cout });
+				auto p = readFloats(m, faceApiName(b, l, "pointwise_filter"), { 1, 1, cin, spec.cout });
 				if (!p)
 					return p.status();
 				c.depthwise = std::move(*d);
 				c.weights = std::move(*p);
 			}
-			auto bias = floats(m, faceApiName(b, l, "bias"), { spec.cout });
+			auto bias = readFloats(m, faceApiName(b, l, "bias"), { spec.cout });
 			if (!bias)
 				return bias.status();
 			c.bias = std::move(*bias);
 		}
 	}
-	auto fw = floats(m, "fc/weights", { 256, kLandmarkOutputs });
+	auto fw = readFloats(m, "fc/weights", { 256, kLandmarkOutputs });
 	if (!fw)
 		return fw.status();
-	auto fb = floats(m, "fc/bias", { kLandmarkOutputs });
+	auto fb = readFloats(m, "fc/bias", { kLandmarkOutputs });
 	if (!fb)
 		return fb.status();
 	net.fcWeights_ = std::move(*fw);
@@ -229,28 +217,6 @@ Result<float> scale(const ModelFile &m, const std::string &name)
 	return s;
 }
 
-Result<std::vector<float>> scales(const ModelFile &m, const std::string &name, int n)
-{
-	auto v = floats(m, name, { n });
-	if (!v)
-		return v;
-	for (float s : *v)
-		if (s <= 0.0f)
-			return invalidArgument("model '" + m.source() + "': tensor '" + name + "' holds a scale <= 0");
-	return v;
-}
-
-Result<std::vector<std::int8_t>> weightsS8(const ModelFile &m, const std::string &name, const std::vector<int> &shape)
-{
-	auto t = m.expect(name, DType::S8, shape);
-	if (!t)
-		return t.status();
-	auto v = (*t)->as<std::int8_t>();
-	if (std::find(v.begin(), v.end(), std::int8_t { -128 }) != v.end())
-		return invalidArgument("model '" + m.source() + "': tensor '" + name + "' holds -128 (weights are symmetric, -127..127)");
-	return std::vector<std::int8_t>(v.begin(), v.end());
-}
-
 Result<std::vector<std::int32_t>> biasS32(const ModelFile &m, const std::string &name, int n)
 {
 	auto t = m.expect(name, DType::S32, { n });
@@ -296,15 +262,15 @@ Result<std::unique_ptr<LandmarkNetS8>> LandmarkNetS8::load(const ModelFile &m, c
 			float pwInScale = inScaleL;
 			std::vector<std::int8_t> w;
 			if (b == 0 && l == 0) {
-				auto wq = weightsS8(m, quantName(b, l, "weights"), { spec.cout, 27 });
+				auto wq = readWeightsS8(m, quantName(b, l, "weights"), { spec.cout, 27 });
 				if (!wq)
 					return wq.status();
 				w = std::move(*wq);
 			} else {
-				auto dq = weightsS8(m, quantName(b, l, "dw_weights"), { 9, cin });
+				auto dq = readWeightsS8(m, quantName(b, l, "dw_weights"), { 9, cin });
 				if (!dq)
 					return dq.status();
-				auto ds = scales(m, quantName(b, l, "dw_scales"), cin);
+				auto ds = readScales(m, quantName(b, l, "dw_scales"), cin);
 				if (!ds)
 					return ds.status();
 				auto da = scale(m, quantName(b, l, "dw_act_scale"));
@@ -316,13 +282,13 @@ Result<std::unique_ptr<LandmarkNetS8>> LandmarkNetS8::load(const ModelFile &m, c
 					c.depthwiseMult.push_back(inScaleL * s / *da);
 				MOODCAM_TRY(checkMultipliers(m, quantName(b, l, "dw_weights"), c.depthwiseMult));
 				pwInScale = *da;
-				auto wq = weightsS8(m, quantName(b, l, "pw_weights"), { spec.cout, cin });
+				auto wq = readWeightsS8(m, quantName(b, l, "pw_weights"), { spec.cout, cin });
 				if (!wq)
 					return wq.status();
 				w = std::move(*wq);
 			}
 			const int k27 = (b == 0 && l == 0) ? 27 : cin;
-			auto ws = scales(m, quantName(b, l, (b == 0 && l == 0) ? "scales" : "pw_scales"), spec.cout);
+			auto ws = readScales(m, quantName(b, l, (b == 0 && l == 0) ? "scales" : "pw_scales"), spec.cout);
 			if (!ws)
 				return ws.status();
 			auto bias = biasS32(m, quantName(b, l, "bias"), spec.cout);
@@ -337,10 +303,10 @@ Result<std::unique_ptr<LandmarkNetS8>> LandmarkNetS8::load(const ModelFile &m, c
 		}
 		prevScale = blockScale;
 	}
-	auto fw = weightsS8(m, "q/fc/weights", { kLandmarkOutputs, 256 });
+	auto fw = readWeightsS8(m, "q/fc/weights", { kLandmarkOutputs, 256 });
 	if (!fw)
 		return fw.status();
-	auto fs = scales(m, "q/fc/scales", kLandmarkOutputs);
+	auto fs = readScales(m, "q/fc/scales", kLandmarkOutputs);
 	if (!fs)
 		return fs.status();
 	auto fb = biasS32(m, "q/fc/bias", kLandmarkOutputs);

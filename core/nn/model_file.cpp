@@ -2,6 +2,7 @@
 #include "core/nn/model_file.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -284,6 +285,40 @@ Result<const Tensor *> ModelFile::expect(std::string_view name, DType dtype, con
 		return bad(source_, "tensor '" + t->name + "' is " + dtypeName(t->dtype) + " " + t->shapeText() + ", expected " +
 					    dtypeName(dtype) + " " + want.shapeText());
 	return t;
+}
+
+Result<std::vector<float>> readFloats(const ModelFile &m, const std::string &name, const std::vector<int> &shape)
+{
+	auto t = m.expect(name, DType::F32, shape);
+	if (!t)
+		return t.status();
+	auto v = (*t)->as<float>();
+	for (float x : v)
+		if (!std::isfinite(x))
+			return invalidArgument("model '" + m.source() + "': tensor '" + name + "' holds a non-finite value");
+	return std::vector<float>(v.begin(), v.end());
+}
+
+Result<std::vector<float>> readScales(const ModelFile &m, const std::string &name, int n)
+{
+	auto v = readFloats(m, name, { n });
+	if (!v)
+		return v;
+	for (float s : *v)
+		if (s <= 0.0f)
+			return invalidArgument("model '" + m.source() + "': tensor '" + name + "' holds a scale <= 0");
+	return v;
+}
+
+Result<std::vector<std::int8_t>> readWeightsS8(const ModelFile &m, const std::string &name, const std::vector<int> &shape)
+{
+	auto t = m.expect(name, DType::S8, shape);
+	if (!t)
+		return t.status();
+	auto v = (*t)->as<std::int8_t>();
+	if (std::find(v.begin(), v.end(), std::int8_t { -128 }) != v.end())
+		return invalidArgument("model '" + m.source() + "': tensor '" + name + "' holds -128 (weights are symmetric, -127..127)");
+	return std::vector<std::int8_t>(v.begin(), v.end());
 }
 
 } // namespace moodcam::nn

@@ -82,4 +82,12 @@ private:
 	std::string source_;
 };
 
+// Typed reads that check what a loader relies on, with messages naming the file and the tensor.
+// F32 of exactly `shape`, every value finite.
+Result<std::vector<float>> readFloats(const ModelFile &m, const std::string &name, const std::vector<int> &shape);
+// F32 [n] of positive finite scales.
+Result<std::vector<float>> readScales(const ModelFile &m, const std::string &name, int n);
+// S8 of exactly `shape`, symmetric (no -128).
+Result<std::vector<std::int8_t>> readWeightsS8(const ModelFile &m, const std::string &name, const std::vector<int> &shape);
+
 } // namespace moodcam::nn
