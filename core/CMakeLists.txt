@@ -26,6 +26,9 @@ add_library(moodcam_core STATIC
   pipeline/duration_series.cpp
   pipeline/pipeline.cpp
   render/rasterizer.cpp
+  transform/expression_mapper.cpp
+  transform/temporal_transform.cpp
+  transform/transform_stage.cpp
 )
 target_include_directories(moodcam_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(moodcam_core PUBLIC Eigen3::Eigen)

@@ -57,6 +57,12 @@ moodcam_test(core_nn_test
   LABEL qemu
   TIMEOUT 300)
 
+moodcam_test(core_transform_test
+  SOURCES core/transform/expression_mapper_test.cpp core/transform/temporal_transform_test.cpp
+          core/transform/transform_stage_test.cpp
+  LIBS moodcam_alloc_counter moodcam_core
+  LABEL qemu)
+
 # Needs the converted model (native build) and the test photos (tools/setup.sh).
 moodcam_test(landmark_accuracy_test
   SOURCES core/face/landmark_accuracy_test.cpp

@@ -7,6 +7,7 @@
 #include "core/face/face_types.hpp"
 #include "core/fit/appearance.hpp"
 #include "core/fit/face_fitter.hpp"
+#include "core/transform/transform_result.hpp"
 
 #include <cstdint>
 
@@ -31,6 +32,7 @@ struct FrameContext {
 	fit::FitResult fit; // the "fit" stage's: pose, camera, expression of the face
 	const fit::IdentityVector *identity = nullptr; // the person being fitted (set by "fit")
 	const fit::Appearance *appearance = nullptr; // albedo and lighting, once estimated
+	transform::TransformResult transform; // the "transform" stage's: v* of a frame (see delayFrames)
 };
 
 // A stage's own count for stats and health ("faces": 140).

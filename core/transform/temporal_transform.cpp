@@ -1,0 +1,96 @@
+// Eq. 6: the confidence-weighted window of mapped expressions, pulled to the tracked lips.
+#include "core/transform/temporal_transform.hpp"
+
+#include <cmath>
+
+namespace moodcam::transform {
+
+LipBasis lipBasis(const fit::FaceModel &model) noexcept
+{
+	LipBasis b;
+	for (int i = 0; i < fit::kNumKeyLipVertices; ++i)
+		for (int j = 0; j < fit::kNumExpressions; ++j)
+			b.block<3, 1>(3 * i, j) = model.expressionDelta(j, model.keyLipVertices[i]);
+	return b;
+}
+
+std::array<bool, fit::kNumExpressions> gazeShapes(const fit::FaceModel &model)
+{
+	std::array<bool, fit::kNumExpressions> gaze {};
+	for (int j = 0; j < fit::kNumExpressions; ++j)
+		gaze[j] = model.expressionNames[j].rfind("eyeLook", 0) == 0;
+	return gaze;
+}
+
+Status TemporalTransform::configure(const LipBasis &basis, const TemporalSettings &settings)
+{
+	if (settings.windowRadius < 0 || settings.windowRadius > kMaxWindowRadius)
+		return invalidArgument("transform window radius " + std::to_string(settings.windowRadius) + " is outside 0.." +
+				       std::to_string(kMaxWindowRadius));
+	if (!(settings.lipWeight >= 0.0f) || !std::isfinite(settings.lipWeight))
+		return invalidArgument("transform lip weight must be a finite number >= 0");
+	if (!basis.allFinite())
+		return invalidArgument("transform lip basis holds a non-finite value");
+	settings_ = settings;
+	basis_ = basis;
+	btb_ = (basis_.transpose() * basis_).cast<double>();
+	h_ = Mat::Identity() + static_cast<double>(settings_.lipWeight) * btb_;
+	reset();
+	return Status::ok();
+}
+
+fit::BoxQpResult TemporalTransform::solve(const ExpressionVector &blended, const ExpressionVector &tracked,
+					  ExpressionVector &out) const noexcept
+{
+	using Vec = Eigen::Matrix<double, fit::kNumExpressions, 1>;
+	const Vec g = blended.cast<double>() + settings_.lipWeight * (btb_ * tracked.cast<double>());
+	Vec lo = Vec::Zero(), hi = Vec::Ones(), x = out.cast<double>();
+	for (int j = 0; j < fit::kNumExpressions; ++j)
+		if (settings_.followSource[j])
+			lo(j) = hi(j) = std::clamp(static_cast<double>(tracked(j)), 0.0, 1.0);
+	const fit::BoxQpResult r = fit::solveBoxQp<fit::kNumExpressions, double>(h_, g, lo, hi, x, kMaxQpIterations);
+	out = x.cast<float>();
+	return r;
+}
+
+bool TemporalTransform::push(const ExpressionVector &tracked, const ExpressionVector &mapped, float confidence, ExpressionVector &out,
+			     ExpressionVector &source) noexcept
+{
+	constexpr int ring = 2 * kMaxWindowRadius + 1;
+	const int k = settings_.windowRadius, t = count_;
+	ring_[t % ring] = { tracked, mapped, std::isfinite(confidence) ? std::max(confidence, 0.0f) : 0.0f };
+	++count_;
+	const int centre = t - k;
+	if (centre < 0)
+		return false;
+	ExpressionVector blended = ExpressionVector::Zero(), plain = ExpressionVector::Zero();
+	float weights = 0.0f;
+	int frames = 0;
+	for (int j = std::max(0, centre - k); j <= t; ++j) {
+		const Entry &e = ring_[j % ring];
+		blended += e.weight * e.mapped;
+		plain += e.mapped;
+		weights += e.weight;
+		++frames;
+	}
+	// Discriminators that reject every frame of the window leave no preference: equal weights.
+	blended = weights > 1e-6f ? ExpressionVector(blended / weights) : ExpressionVector(plain / static_cast<float>(frames));
+	const Entry &c = ring_[centre % ring];
+	source = c.tracked;
+	out = last_;
+	solve(blended, c.tracked, out);
+	last_ = out;
+	return true;
+}
+
+std::array<float, fit::kNumKeyLipVertices> TemporalTransform::lipDistance(const ExpressionVector &a,
+									  const ExpressionVector &b) const noexcept
+{
+	const Eigen::Matrix<float, kLipRows, 1> d = basis_ * (a - b);
+	std::array<float, fit::kNumKeyLipVertices> out {};
+	for (int i = 0; i < fit::kNumKeyLipVertices; ++i)
+		out[i] = d.segment<3>(3 * i).norm();
+	return out;
+}
+
+} // namespace moodcam::transform

@@ -1,0 +1,75 @@
+// Windowed, lip-corrected target expression (paper §5, Eq. 6):
+//
+//   v*_t = argmin ‖v* − Σ_j w_j v_g,j / Σ_j w_j‖² + α ‖B v* − m‖²   s.t. 0 ≤ v* ≤ 1,  j = t−k … t+k
+//
+//   v_g,j [53]  the mapped expression of frame j, w_j its discriminator confidence D(v_g,j)
+//   B [12 × 53] the expression basis at the 4 key lip vertices (x, y, z each, cm per unit weight)
+//   m [12]      their tracked displacement, B v_t (the identity and neutral shape are common to
+//               both faces, so only the expression part differs), α = 1000 cm⁻²
+//
+// As a box QP ½ xᵀHx − gᵀx: H = I + α BᵀB, g = ṽ + α BᵀB v_t, solved by projected Newton
+// (core/fit/box_qp.hpp), in double. Frame t's v* needs frame t+k: the output is k frames late.
+#pragma once
+
+#include "core/fit/box_qp.hpp"
+#include "core/fit/face_fitter.hpp"
+#include "core/fit/face_model.hpp"
+
+#include <array>
+
+namespace moodcam::transform {
+
+using fit::ExpressionVector;
+inline constexpr int kLipRows = 3 * fit::kNumKeyLipVertices;
+inline constexpr int kMaxWindowRadius = 3;
+inline constexpr int kMaxQpIterations = 60;
+using LipBasis = Eigen::Matrix<float, kLipRows, fit::kNumExpressions>;
+
+// B: rows 3i..3i+2 = the expression deltas at key lip vertex i.
+LipBasis lipBasis(const fit::FaceModel &model) noexcept;
+
+struct TemporalSettings {
+	int windowRadius = 1; // k
+	float lipWeight = 1000.0f; // α; 0 turns the lip term off
+	// Shapes that follow the source instead of the mapping (pinned to v_t): gaze, which the
+	// landmarks do not see and an expression does not change.
+	std::array<bool, fit::kNumExpressions> followSource {};
+};
+
+// Which shapes TemporalSettings::followSource should pin for this model (eyeLook*).
+std::array<bool, fit::kNumExpressions> gazeShapes(const fit::FaceModel &model);
+
+class TemporalTransform
+{
+public:
+	// Checks the settings (k in 0..kMaxWindowRadius, α ≥ 0, B finite).
+	Status configure(const LipBasis &basis, const TemporalSettings &settings);
+	void reset() noexcept { count_ = 0; }
+	int delayFrames() const noexcept { return settings_.windowRadius; }
+
+	// Adds frame t: its tracked v, mapped v_g and confidence w. Once k more frames have come,
+	// writes v* of frame t − k into out (and that frame's tracked v into source) and returns true.
+	bool push(const ExpressionVector &tracked, const ExpressionVector &mapped, float confidence, ExpressionVector &out,
+		  ExpressionVector &source) noexcept;
+	// The QP alone for one frame: blended target ṽ, tracked v → v*. Warm-starts from out.
+	fit::BoxQpResult solve(const ExpressionVector &blended, const ExpressionVector &tracked, ExpressionVector &out) const noexcept;
+
+	// ‖B (a − b)‖ per key lip vertex, cm: how far the lips of a are from those of b.
+	std::array<float, fit::kNumKeyLipVertices> lipDistance(const ExpressionVector &a, const ExpressionVector &b) const noexcept;
+
+private:
+	struct Entry {
+		ExpressionVector tracked, mapped;
+		float weight = 0.0f;
+	};
+	// In double: α = 1000 makes H stiff enough that float rounding stalls the last Newton steps.
+	using Mat = Eigen::Matrix<double, fit::kNumExpressions, fit::kNumExpressions>;
+	TemporalSettings settings_;
+	LipBasis basis_ = LipBasis::Zero();
+	Mat h_ = Mat::Identity(), btb_ = Mat::Zero();
+	std::array<Entry, 2 * kMaxWindowRadius + 1> ring_ {};
+	int count_ = 0; // frames pushed since reset
+	ExpressionVector last_ = ExpressionVector::Zero(); // warm start
+};
+
+} // namespace moodcam::transform

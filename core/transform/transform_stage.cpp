@@ -1,0 +1,99 @@
+// Per frame: map (both ends of a ramp), blend by intensity, window + lip QP, hand on with the pose.
+#include "core/transform/transform_stage.hpp"
+
+#include <algorithm>
+
+namespace moodcam::transform {
+
+TransformStage::TransformStage(std::unique_ptr<ExpressionMapper> mapper, const LipBasis &basis, const TransformStageSettings &settings)
+	: mapper_(std::move(mapper)), basis_(basis), settings_(settings)
+{}
+
+Status TransformStage::configure(const PipelineSettings &settings)
+{
+	if (!mapper_)
+		return internalError("transform stage without an expression mapping");
+	if (Status s = temporal_.configure(basis_, settings_.temporal); !s)
+		return s;
+	if (!(settings.intensity >= 0.0f && settings.intensity <= 1.0f))
+		return invalidArgument("transform intensity " + std::to_string(settings.intensity) + " is outside 0..1");
+	if (!(settings_.transitionMs >= 0.0) || settings.fps <= 0.0)
+		return invalidArgument("transform transition time must be >= 0 and the frame rate positive");
+	if (!mapper_->has(settings_.source))
+		return invalidArgument(std::string("transform source expression '") + expressionName(settings_.source) +
+				       "' has no trained mapping");
+	intensity_ = settings.intensity;
+	const double rampFrames = settings_.transitionMs * settings.fps / 1000.0;
+	rampStep_ = rampFrames > 1.0 ? static_cast<float>(1.0 / rampFrames) : 1.0f;
+	configured_ = from_ = to_ = settings.target;
+	ramp_ = 1.0f;
+	frames_ = 0;
+	return Status::ok();
+}
+
+void TransformStage::mapBlended(const ExpressionVector &v, ExpressionVector &mapped, float &confidence) noexcept
+{
+	const Expression source = settings_.source;
+	bool ok = mapper_->map(source, to_, v, mapped, confidence);
+	if (ramp_ < 1.0f) {
+		ExpressionVector before;
+		float beforeConfidence = 0.0f;
+		ok = mapper_->map(source, from_, v, before, beforeConfidence) && ok;
+		mapped = before + ramp_ * (mapped - before);
+		confidence = beforeConfidence + ramp_ * (confidence - beforeConfidence);
+	}
+	if (!ok)
+		unmapped_.fetch_add(1, std::memory_order_relaxed);
+	// Intensity 0 keeps the user's own expression, 1 the full mapping.
+	mapped = v + intensity_ * (mapped - v);
+}
+
+void TransformStage::process(FrameContext &ctx) noexcept
+{
+	ctx.transform = TransformResult {};
+	const Expression wanted = settings_.target ? settings_.target->load(std::memory_order_relaxed) : configured_;
+	if (wanted != to_) {
+		// A target chosen mid-ramp starts from the one that was nearly there.
+		from_ = ramp_ >= 0.5f ? to_ : from_;
+		to_ = wanted;
+		ramp_ = 0.0f;
+	}
+	ramp_ = std::min(1.0f, ramp_ + rampStep_);
+	if (!ctx.fit.valid) {
+		temporal_.reset();
+		frames_ = 0;
+		return;
+	}
+	ExpressionVector mapped;
+	float confidence = 0.0f;
+	mapBlended(ctx.fit.expression, mapped, confidence);
+	const int k = temporal_.delayFrames();
+	poses_[frames_ % (k + 1)] = { ctx.fit.rotation, ctx.fit.translation, ctx.fit.focalPx };
+	++frames_;
+	TransformResult &r = ctx.transform;
+	if (!temporal_.push(ctx.fit.expression, mapped, confidence, r.expression, r.source))
+		return;
+	// The frame k back sits k slots before this one in a ring of k + 1: the slot written next.
+	const Pose &p = poses_[frames_ % (k + 1)];
+	r.valid = true;
+	r.delayFrames = k;
+	r.target = to_;
+	r.ramp = ramp_;
+	r.confidence = confidence;
+	r.rotation = p.rotation;
+	r.translation = p.translation;
+	r.focalPx = p.focalPx;
+	ctx.effectApplied = true;
+	transformed_.fetch_add(1, std::memory_order_relaxed);
+}
+
+int TransformStage::counters(StageCounter *out, int max) const noexcept
+{
+	const StageCounter all[] = { { "transformed", transformed_.load(std::memory_order_relaxed) },
+				     { "unmapped", unmapped_.load(std::memory_order_relaxed) } };
+	const int n = std::min(max, 2);
+	std::copy(all, all + n, out);
+	return n;
+}
+
+} // namespace moodcam::transform

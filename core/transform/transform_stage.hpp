@@ -1,0 +1,53 @@
+// The pipeline's "transform" stage: the tracked expression mapped to the selected target,
+// windowed and lip-corrected (Eq. 6), ramped when the target changes, scaled by the intensity.
+#pragma once
+
+#include "core/pipeline/stage.hpp"
+#include "core/transform/expression_mapper.hpp"
+#include "core/transform/temporal_transform.hpp"
+
+#include <atomic>
+#include <memory>
+
+namespace moodcam::transform {
+
+struct TransformStageSettings {
+	TemporalSettings temporal;
+	Expression source = Expression::Neutral; // the user's own expression domain
+	double transitionMs = 300.0; // a new target ramps in over this long
+	// The target selected at run time (the buttons), read once per frame; null: the configured one.
+	const std::atomic<Expression> *target = nullptr;
+};
+
+class TransformStage final : public Stage
+{
+public:
+	TransformStage(std::unique_ptr<ExpressionMapper> mapper, const LipBasis &basis, const TransformStageSettings &settings);
+
+	const char *name() const noexcept override { return "transform"; }
+	Status configure(const PipelineSettings &settings) override;
+	// Needs ctx.fit; writes ctx.transform (valid once the window has filled, delayFrames late).
+	void process(FrameContext &ctx) noexcept override;
+	// "transformed": frames with a v*; "unmapped": frames whose target has no trained mapping.
+	int counters(StageCounter *out, int max) const noexcept override;
+
+private:
+	struct Pose {
+		Eigen::Matrix3f rotation;
+		Eigen::Vector3f translation;
+		float focalPx;
+	};
+	void mapBlended(const ExpressionVector &v, ExpressionVector &mapped, float &confidence) noexcept;
+
+	std::unique_ptr<ExpressionMapper> mapper_;
+	LipBasis basis_;
+	TransformStageSettings settings_;
+	TemporalTransform temporal_;
+	Expression configured_ = Expression::Neutral, from_ = Expression::Neutral, to_ = Expression::Neutral;
+	float ramp_ = 1.0f, rampStep_ = 1.0f, intensity_ = 1.0f;
+	std::array<Pose, kMaxWindowRadius + 1> poses_ {};
+	std::int64_t frames_ = 0; // since the window was last reset
+	std::atomic<std::int64_t> transformed_ { 0 }, unmapped_ { 0 };
+};
+
+} // namespace moodcam::transform

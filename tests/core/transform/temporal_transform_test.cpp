@@ -1,0 +1,113 @@
+// Eq. 6: the QP's optimality, the lip pull, the confidence-weighted window and its delay.
+#include "core/transform/temporal_transform.hpp"
+#include "tests/core/transform/test_bundle.hpp"
+
+#include <gtest/gtest.h>
+
+namespace moodcam::transform {
+namespace {
+
+TEST(TemporalTransform, RefusesBadSettings)
+{
+	TemporalTransform t;
+	TemporalSettings s;
+	s.windowRadius = kMaxWindowRadius + 1;
+	EXPECT_FALSE(t.configure(test::randomLipBasis(), s));
+	s.windowRadius = 1;
+	s.lipWeight = -1.0f;
+	EXPECT_FALSE(t.configure(test::randomLipBasis(), s));
+	s.lipWeight = 1000.0f;
+	LipBasis b = test::randomLipBasis();
+	b(3, 7) = std::nanf("");
+	const Status bad = t.configure(b, s);
+	ASSERT_FALSE(bad);
+	EXPECT_NE(bad.message().find("non-finite"), std::string::npos);
+}
+
+TEST(TemporalTransform, SolutionMeetsTheKktConditionsAndPullsTheLips)
+{
+	TemporalTransform t;
+	TemporalSettings s;
+	const LipBasis basis = test::randomLipBasis();
+	ASSERT_TRUE(t.configure(basis, s));
+	using Mat = Eigen::Matrix<double, 53, 53>;
+	using Vec = Eigen::Matrix<double, 53, 1>;
+	const Eigen::Matrix<double, kLipRows, 53> b = basis.cast<double>();
+	const Mat h = Mat::Identity() + 1000.0 * b.transpose() * b;
+	std::mt19937 rng(9);
+	float before = 0.0f, after = 0.0f;
+	for (int trial = 0; trial < 100; ++trial) {
+		const ExpressionVector mapped = test::randomExpression(rng, 1.0f), tracked = test::randomExpression(rng);
+		ExpressionVector out = ExpressionVector::Zero();
+		const fit::BoxQpResult r = t.solve(mapped, tracked, out);
+		EXPECT_TRUE(r.converged) << r.iterations << " iterations";
+		const Vec g = mapped.cast<double>() + 1000.0 * b.transpose() * (b * tracked.cast<double>());
+		const Vec x = out.cast<double>();
+		const double violation = fit::kktViolation<53, double>(h, g, Vec::Zero(), Vec::Ones(), x);
+		EXPECT_LE(violation, 1e-4 * h.diagonal().maxCoeff());
+		for (float d : t.lipDistance(mapped, tracked))
+			before += d;
+		for (float d : t.lipDistance(out, tracked))
+			after += d;
+	}
+	// 12 lip coordinates against 53 free weights: the QP nearly always reaches the tracked lips.
+	EXPECT_LT(after / 400.0f, 0.02f); // cm
+	EXPECT_GT(before / 400.0f, 0.5f);
+}
+
+TEST(TemporalTransform, WithoutLipTermItIsTheClampedWindowMean)
+{
+	TemporalTransform t;
+	TemporalSettings s;
+	s.lipWeight = 0.0f;
+	ASSERT_TRUE(t.configure(test::randomLipBasis(), s));
+	std::mt19937 rng(2);
+	ExpressionVector m[4], v[4], out, source;
+	for (int i = 0; i < 4; ++i)
+		m[i] = test::randomExpression(rng, 1.4f), v[i] = test::randomExpression(rng);
+	// One frame late: nothing after the first frame.
+	EXPECT_FALSE(t.push(v[0], m[0], 1.0f, out, source));
+	ASSERT_TRUE(t.push(v[1], m[1], 1.0f, out, source)); // frame 0: window {0, 1}
+	EXPECT_EQ(source, v[0]);
+	EXPECT_LT((out - ((m[0] + m[1]) / 2).cwiseMin(1.0f)).cwiseAbs().maxCoeff(), 1e-5f);
+	ASSERT_TRUE(t.push(v[2], m[2], 3.0f, out, source)); // frame 1: {0, 1, 2}, frame 2 counted 3×
+	EXPECT_EQ(source, v[1]);
+	EXPECT_LT((out - ((m[0] + m[1] + 3 * m[2]) / 5).cwiseMin(1.0f)).cwiseAbs().maxCoeff(), 1e-5f);
+	ASSERT_TRUE(t.push(v[3], m[3], 0.0f, out, source)); // frame 2: {1, 2, 3}, frame 3 not at all
+	EXPECT_LT((out - ((m[1] + 3 * m[2]) / 4).cwiseMin(1.0f)).cwiseAbs().maxCoeff(), 1e-5f);
+	t.reset();
+	EXPECT_FALSE(t.push(v[0], m[0], 1.0f, out, source));
+}
+
+TEST(TemporalTransform, WindowRadiusZeroHasNoDelayAndSmoothsNothing)
+{
+	TemporalTransform t;
+	TemporalSettings s;
+	s.windowRadius = 0;
+	s.lipWeight = 0.0f;
+	ASSERT_TRUE(t.configure(test::randomLipBasis(), s));
+	EXPECT_EQ(t.delayFrames(), 0);
+	std::mt19937 rng(5);
+	ExpressionVector out, source;
+	const ExpressionVector m = test::randomExpression(rng), v = test::randomExpression(rng);
+	ASSERT_TRUE(t.push(v, m, 0.2f, out, source));
+	EXPECT_LT((out - m).cwiseAbs().maxCoeff(), 1e-5f);
+}
+
+TEST(TemporalTransform, PinnedShapesFollowTheSource)
+{
+	TemporalTransform t;
+	TemporalSettings s;
+	s.followSource[12] = s.followSource[13] = true;
+	ASSERT_TRUE(t.configure(test::randomLipBasis(), s));
+	std::mt19937 rng(6);
+	ExpressionVector out = ExpressionVector::Zero();
+	const ExpressionVector m = test::randomExpression(rng), v = test::randomExpression(rng);
+	t.solve(m, v, out);
+	EXPECT_EQ(out(12), v(12));
+	EXPECT_EQ(out(13), v(13));
+	EXPECT_NE(out(14), v(14));
+}
+
+} // namespace
+} // namespace moodcam::transform

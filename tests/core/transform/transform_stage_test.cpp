@@ -1,0 +1,176 @@
+// The "transform" stage in a frame sequence: delay, pose hand-over, ramps, intensity, no allocations.
+#include "core/transform/transform_stage.hpp"
+#include "tests/core/transform/test_bundle.hpp"
+#include "tests/support/alloc_counter.hpp"
+
+#include <gtest/gtest.h>
+
+namespace moodcam::transform {
+namespace {
+
+std::unique_ptr<TransformStage> makeStage(const std::atomic<Expression> *target = nullptr, float lipWeight = 1000.0f)
+{
+	auto mapper = ExpressionMapper::load(test::randomBundle({ Expression::Happy, Expression::Sad }), nn::bestKernels());
+	EXPECT_TRUE(mapper) << mapper.status().message();
+	TransformStageSettings s;
+	s.target = target;
+	s.temporal.lipWeight = lipWeight;
+	return std::make_unique<TransformStage>(std::make_unique<ExpressionMapper>(std::move(*mapper)), test::randomLipBasis(), s);
+}
+
+PipelineSettings settings(Expression target, float intensity = 1.0f)
+{
+	PipelineSettings p;
+	p.width = 640;
+	p.height = 480;
+	p.fps = 30.0;
+	p.target = target;
+	p.intensity = intensity;
+	return p;
+}
+
+FrameContext fitted(const ExpressionVector &v, float tx)
+{
+	FrameContext ctx;
+	ctx.fit.valid = true;
+	ctx.fit.expression = v;
+	ctx.fit.translation = { tx, 0.0f, 60.0f };
+	ctx.fit.focalPx = 600.0f;
+	return ctx;
+}
+
+TEST(TransformStage, HandsOnTheDelayedFramesPoseAndCountsFrames)
+{
+	auto stage = makeStage();
+	ASSERT_TRUE(stage->configure(settings(Expression::Happy)));
+	std::mt19937 rng(1);
+	FrameContext a = fitted(test::randomExpression(rng), 1.0f);
+	stage->process(a);
+	EXPECT_FALSE(a.transform.valid);
+	EXPECT_FALSE(a.effectApplied);
+	FrameContext b = fitted(test::randomExpression(rng), 2.0f);
+	stage->process(b);
+	ASSERT_TRUE(b.transform.valid);
+	EXPECT_EQ(b.transform.delayFrames, 1);
+	EXPECT_EQ(b.transform.translation.x(), 1.0f); // frame a's pose
+	EXPECT_EQ(b.transform.source, a.fit.expression);
+	EXPECT_EQ(b.transform.target, Expression::Happy);
+	EXPECT_TRUE((b.transform.expression.array() >= 0.0f).all() && (b.transform.expression.array() <= 1.0f).all());
+	EXPECT_GT((b.transform.expression - a.fit.expression).cwiseAbs().maxCoeff(), 0.05f);
+	FrameContext c = fitted(test::randomExpression(rng), 3.0f);
+	stage->process(c);
+	EXPECT_EQ(c.transform.translation.x(), 2.0f);
+
+	// A lost face empties the window: the next face starts over.
+	FrameContext lost;
+	stage->process(lost);
+	EXPECT_FALSE(lost.transform.valid);
+	FrameContext d = fitted(test::randomExpression(rng), 4.0f);
+	stage->process(d);
+	EXPECT_FALSE(d.transform.valid);
+	StageCounter counters[4];
+	ASSERT_EQ(stage->counters(counters, 4), 2);
+	EXPECT_STREQ(counters[0].name, "transformed");
+	EXPECT_EQ(counters[0].value, 2);
+	EXPECT_EQ(counters[1].value, 0);
+}
+
+TEST(TransformStage, ZeroIntensityKeepsTheUsersExpression)
+{
+	auto stage = makeStage();
+	ASSERT_TRUE(stage->configure(settings(Expression::Happy, 0.0f)));
+	std::mt19937 rng(2);
+	ExpressionVector prev = test::randomExpression(rng);
+	FrameContext first = fitted(prev, 0.0f);
+	stage->process(first);
+	for (int i = 0; i < 5; ++i) {
+		FrameContext ctx = fitted(prev, 0.0f); // a still face: the window mean is the face itself
+		stage->process(ctx);
+		ASSERT_TRUE(ctx.transform.valid);
+		EXPECT_LT((ctx.transform.expression - prev).cwiseAbs().maxCoeff(), 1e-3f);
+	}
+}
+
+TEST(TransformStage, ANewTargetRampsInOverTheTransition)
+{
+	std::atomic<Expression> target { Expression::Neutral };
+	auto stage = makeStage(&target, 0.0f);
+	ASSERT_TRUE(stage->configure(settings(Expression::Neutral)));
+	std::mt19937 rng(3);
+	const ExpressionVector v = test::randomExpression(rng);
+	std::vector<float> ramps, distance;
+	for (int i = 0; i < 16; ++i) {
+		if (i == 3)
+			target.store(Expression::Sad);
+		FrameContext ctx = fitted(v, 0.0f);
+		stage->process(ctx);
+		if (ctx.transform.valid) {
+			ramps.push_back(ctx.transform.ramp);
+			distance.push_back((ctx.transform.expression - v).norm());
+		}
+	}
+	// 300 ms at 30 fps: 9 frames from the switch to the full mapping, monotonic, no jump.
+	ASSERT_EQ(ramps.size(), 15u);
+	EXPECT_EQ(ramps[1], 1.0f);
+	EXPECT_NEAR(ramps[2], 1.0f / 9.0f, 1e-5f);
+	EXPECT_NEAR(ramps[10], 1.0f, 1e-5f);
+	EXPECT_LT(distance[1], 1e-4f); // still neutral → neutral: the face itself
+	for (std::size_t i = 2; i < 11; ++i)
+		EXPECT_GE(distance[i] + 1e-4f, distance[i - 1]);
+	EXPECT_GT(distance.back(), 0.1f);
+	EXPECT_LT(distance[3] - distance[2], 0.5f * distance.back());
+}
+
+TEST(TransformStage, AnUntrainedTargetIsCountedAndLeavesTheFace)
+{
+	auto stage = makeStage(nullptr, 0.0f);
+	ASSERT_TRUE(stage->configure(settings(Expression::Surprised)));
+	std::mt19937 rng(4);
+	const ExpressionVector v = test::randomExpression(rng);
+	for (int i = 0; i < 3; ++i) {
+		FrameContext ctx = fitted(v, 0.0f);
+		stage->process(ctx);
+		if (i > 0) {
+			EXPECT_LT((ctx.transform.expression - v).cwiseAbs().maxCoeff(), 1e-4f);
+		}
+	}
+	StageCounter counters[2];
+	stage->counters(counters, 2);
+	EXPECT_EQ(counters[1].value, 3);
+}
+
+TEST(TransformStage, RefusesBadSettings)
+{
+	auto stage = makeStage();
+	EXPECT_FALSE(stage->configure(settings(Expression::Happy, 1.5f)));
+	TransformStageSettings s;
+	s.source = Expression::Fearful;
+	auto mapper = ExpressionMapper::load(test::randomBundle({ Expression::Happy }), nn::bestKernels());
+	TransformStage other(std::make_unique<ExpressionMapper>(std::move(*mapper)), test::randomLipBasis(), s);
+	const Status bad = other.configure(settings(Expression::Happy));
+	ASSERT_FALSE(bad);
+	EXPECT_NE(bad.message().find("'fearful' has no trained mapping"), std::string::npos) << bad.message();
+}
+
+TEST(TransformStage, AllocatesNothingPerFrame)
+{
+	std::atomic<Expression> target { Expression::Happy };
+	auto stage = makeStage(&target);
+	ASSERT_TRUE(stage->configure(settings(Expression::Happy)));
+	std::mt19937 rng(5);
+	std::vector<FrameContext> frames;
+	for (int i = 0; i < 200; ++i)
+		frames.push_back(fitted(test::randomExpression(rng), 0.0f));
+	const long before = moodcam::test::allocationCount();
+	for (int i = 0; i < 200; ++i) {
+		if (i == 50)
+			target.store(Expression::Sad);
+		if (i == 120)
+			frames[i].fit.valid = false;
+		stage->process(frames[i]);
+	}
+	EXPECT_EQ(moodcam::test::allocationCount() - before, 0);
+}
+
+} // namespace
+} // namespace moodcam::transform
