@@ -9,7 +9,8 @@ install(FILES ${PROJECT_SOURCE_DIR}/config/modprobe.d/moodcam-v4l2loopback.conf 
 install(FILES ${PROJECT_SOURCE_DIR}/config/modules-load.d/moodcam.conf DESTINATION lib/modules-load.d OPTIONAL)
 install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/LICENSE DESTINATION share/doc/moodcam)
 # The model file is the same for every CPU; a cross build takes the native build's.
-install(FILES ${MOODCAM_MODEL_DIR}/landmarks.mcm ${MOODCAM_MODEL_DIR}/face_model.mcm DESTINATION share/moodcam/models)
+install(FILES ${MOODCAM_MODEL_DIR}/landmarks.mcm ${MOODCAM_MODEL_DIR}/face_model.mcm ${MOODCAM_MODEL_DIR}/expression_maps.mcm
+        DESTINATION share/moodcam/models)
 # The face model is derived from ICT-FaceKit (MIT): its licence travels with it.
 install(FILES ${PROJECT_SOURCE_DIR}/../shared/assets/ict-face-model-light/LICENSE DESTINATION share/moodcam/models
         RENAME face_model.mcm.LICENSE)

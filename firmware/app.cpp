@@ -143,8 +143,15 @@ int runApp(const std::vector<std::string> &args)
 		if (Status s = pipeline.addStage(std::move(face.value())); !s)
 			return fail(kExitUsage, s);
 		if (auto fit = makeFitStage(cfg.models); fit) {
+			const fit::FaceModel &model = fit.value()->model(); // the stage, and so the model, lives in the pipeline
 			if (Status s = pipeline.addStage(std::move(fit.value())); !s)
 				return fail(kExitUsage, s);
+			if (auto transform = makeTransformStage(cfg.models, cfg.effect, model, &controls.target); transform) {
+				if (Status s = pipeline.addStage(std::move(transform.value())); !s)
+					return fail(kExitUsage, s);
+			} else {
+				warn(transform.status().message() + "; the face is tracked but not transformed");
+			}
 		} else {
 			warn(fit.status().message() + "; landmarks only");
 		}

@@ -4,6 +4,7 @@
 #include "core/face/face_stage.hpp"
 #include "core/fit/fit_stage.hpp"
 #include "core/nn/model_file.hpp"
+#include "core/transform/transform_stage.hpp"
 #include "platform/vision/cascade_face_detector.hpp"
 
 namespace moodcam {
@@ -22,7 +23,7 @@ Result<std::unique_ptr<Stage>> makeFaceStage(const ModelsConfig &models)
 	return std::unique_ptr<Stage>(std::make_unique<FaceStage>(std::move(*detector), std::move(*estimator)));
 }
 
-Result<std::unique_ptr<Stage>> makeFitStage(const ModelsConfig &models)
+Result<std::unique_ptr<fit::FitStage>> makeFitStage(const ModelsConfig &models)
 {
 	auto file = nn::ModelFile::readFile(models.faceModel);
 	if (!file)
@@ -30,7 +31,24 @@ Result<std::unique_ptr<Stage>> makeFitStage(const ModelsConfig &models)
 	auto model = fit::FaceModel::load(*file);
 	if (!model)
 		return model.status().withContext("3D fit off");
-	return std::unique_ptr<Stage>(std::make_unique<fit::FitStage>(std::make_unique<fit::FaceModel>(std::move(*model))));
+	return std::make_unique<fit::FitStage>(std::make_unique<fit::FaceModel>(std::move(*model)));
+}
+
+Result<std::unique_ptr<Stage>> makeTransformStage(const ModelsConfig &models, const EffectConfig &effect, const fit::FaceModel &model,
+						  const std::atomic<Expression> *target)
+{
+	auto file = nn::ModelFile::readFile(models.expressionMaps);
+	if (!file)
+		return file.status().withContext("expression transform off");
+	auto mapper = transform::ExpressionMapper::load(*file, nn::bestKernels());
+	if (!mapper)
+		return mapper.status().withContext("expression transform off");
+	transform::TransformStageSettings s;
+	s.temporal.followSource = transform::gazeShapes(model);
+	s.transitionMs = effect.transitionMs;
+	s.target = target;
+	return std::unique_ptr<Stage>(std::make_unique<transform::TransformStage>(
+		std::make_unique<transform::ExpressionMapper>(std::move(*mapper)), transform::lipBasis(model), s));
 }
 
 } // namespace moodcam

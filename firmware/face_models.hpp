@@ -1,9 +1,11 @@
-// Loads the face stages' files (landmark model, detector cascade, 3D face model) into pipeline stages.
+// Loads the face stages' files (landmark model, detector cascade, 3D face model, expression maps) into pipeline stages.
 #pragma once
 
+#include "core/fit/fit_stage.hpp"
 #include "core/pipeline/stage.hpp"
 #include "firmware/config.hpp"
 
+#include <atomic>
 #include <memory>
 
 namespace moodcam {
@@ -11,6 +13,10 @@ namespace moodcam {
 // The "landmarks" stage, or an error naming the file and what is wrong with it.
 Result<std::unique_ptr<Stage>> makeFaceStage(const ModelsConfig &models);
 // The "fit" stage (3D face model fitted to the landmarks), or an error naming the file and problem.
-Result<std::unique_ptr<Stage>> makeFitStage(const ModelsConfig &models);
+Result<std::unique_ptr<fit::FitStage>> makeFitStage(const ModelsConfig &models);
+// The "transform" stage (expression mapping, Eq. 6) for the fit's face model; `target` is the
+// selection the buttons change, read per frame.
+Result<std::unique_ptr<Stage>> makeTransformStage(const ModelsConfig &models, const EffectConfig &effect, const fit::FaceModel &model,
+						  const std::atomic<Expression> *target);
 
 } // namespace moodcam

@@ -96,6 +96,31 @@ if(TARGET moodcam-models)
   add_dependencies(core_fit_test moodcam-models)
 endif()
 
+# The expression-mapping training tools: data, trainer, CLI.
+moodcam_test(tools_train_test
+  SOURCES tools/train/expression_data_test.cpp tools/train/cyclegan_test.cpp
+  LIBS moodcam_train
+  LABEL qemu
+  TIMEOUT 300)
+if(NOT CMAKE_CROSSCOMPILING)
+  moodcam_test(moodcam_train_cli_test
+    SOURCES tools/train/moodcam_train_cli_test.cpp
+    LIBS moodcam_test_support moodcam_train
+    LABEL host
+    TIMEOUT 300)
+  add_dependencies(moodcam_train_cli_test moodcam-train)
+endif()
+
+# The shipped expression maps against the linear baseline on held-out synthetic speech.
+moodcam_test(expression_mapping_acceptance_test
+  SOURCES tools/train/expression_mapping_acceptance_test.cpp
+  LIBS moodcam_train
+  LABEL host
+  TIMEOUT 300)
+if(TARGET moodcam-models)
+  add_dependencies(expression_mapping_acceptance_test moodcam-models)
+endif()
+
 # The statistical acceptance run of the fit (Release, this machine): 100 synthetic people.
 moodcam_test(face_fit_acceptance_test
   SOURCES core/fit/face_fit_acceptance_test.cpp

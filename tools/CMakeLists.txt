@@ -25,6 +25,13 @@ target_include_directories(moodcam_opencv_baseline PUBLIC ${OpenCV_INCLUDE_DIRS}
 add_library(moodcam_synthetic_face STATIC synth/synthetic_face.cpp)
 target_link_libraries(moodcam_synthetic_face PUBLIC moodcam_core)
 
+# Expression-mapping training: the synthetic speech + emotion data, the CycleGAN trainer, a domain
+# classifier that judges the mappings, and plots.
+add_library(moodcam_train STATIC train/expression_data.cpp train/cyclegan.cpp train/domain_classifier.cpp train/line_plot.cpp
+            train/mapping_evaluation.cpp)
+target_link_libraries(moodcam_train PUBLIC moodcam_core ${OpenCV_LIBS})
+target_include_directories(moodcam_train PUBLIC ${OpenCV_INCLUDE_DIRS})
+
 add_executable(moodcam-landmarks landmarks/moodcam_landmarks.cpp)
 target_link_libraries(moodcam-landmarks PRIVATE moodcam_core moodcam_platform_vision ${OpenCV_LIBS})
 target_include_directories(moodcam-landmarks PRIVATE ${OpenCV_INCLUDE_DIRS})
@@ -81,12 +88,30 @@ if(NOT CMAKE_CROSSCOMPILING)
     DEPENDS moodcam-import-face ${MOODCAM_FACE_MODEL_FILES}
     COMMENT "Importing the ICT face model"
     VERBATIM)
-  add_custom_target(moodcam-models ALL DEPENDS ${MOODCAM_MODEL_DIR}/landmarks.mcm ${MOODCAM_MODEL_DIR}/face_model.mcm)
+  # moodcam-train: the expression mappings (the shipped models/expression_maps.mcm comes from it,
+  # see the README for the command).
+  add_executable(moodcam-train train/moodcam_train.cpp)
+  target_link_libraries(moodcam-train PRIVATE moodcam_train)
+  add_executable(moodcam-mapping-report train/moodcam_mapping_report.cpp)
+  target_link_libraries(moodcam-mapping-report PRIVATE moodcam_train)
+
+  # The expression maps are trained offline (moodcam-train, see the README) and committed.
+  add_custom_command(
+    OUTPUT ${MOODCAM_MODEL_DIR}/expression_maps.mcm
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_MODEL_DIR}
+    COMMAND ${CMAKE_COMMAND} -E copy ${PROJECT_SOURCE_DIR}/models/expression_maps.mcm ${MOODCAM_MODEL_DIR}/expression_maps.mcm
+    DEPENDS ${PROJECT_SOURCE_DIR}/models/expression_maps.mcm
+    COMMENT "Copying the trained expression maps"
+    VERBATIM)
+  add_custom_target(moodcam-models ALL DEPENDS ${MOODCAM_MODEL_DIR}/landmarks.mcm ${MOODCAM_MODEL_DIR}/face_model.mcm
+                                               ${MOODCAM_MODEL_DIR}/expression_maps.mcm)
 endif()
 
 if(MOODCAM_BUILD_BENCH)
   find_package(benchmark REQUIRED)
-  add_executable(moodcam-bench bench/moodcam_bench.cpp bench/convert_bench.cpp bench/io_bench.cpp bench/landmark_bench.cpp bench/fit_bench.cpp)
-  target_link_libraries(moodcam-bench PRIVATE moodcam_firmware moodcam_platform_vision moodcam_opencv_baseline moodcam_synthetic_face benchmark::benchmark)
+  add_executable(moodcam-bench bench/moodcam_bench.cpp bench/convert_bench.cpp bench/io_bench.cpp bench/landmark_bench.cpp bench/fit_bench.cpp
+                 bench/transform_bench.cpp)
+  target_link_libraries(moodcam-bench PRIVATE moodcam_firmware moodcam_platform_vision moodcam_opencv_baseline moodcam_synthetic_face moodcam_train
+                        benchmark::benchmark)
   target_compile_definitions(moodcam-bench PRIVATE MOODCAM_MODEL_DIR="${MOODCAM_MODEL_DIR}" MOODCAM_ASSET_DIR="${MOODCAM_ASSET_DIR}")
 endif()

@@ -83,7 +83,6 @@ void TransformStage::process(FrameContext &ctx) noexcept
 	r.rotation = p.rotation;
 	r.translation = p.translation;
 	r.focalPx = p.focalPx;
-	ctx.effectApplied = true;
 	transformed_.fetch_add(1, std::memory_order_relaxed);
 }
 

@@ -276,6 +276,30 @@ TEST(MoodcamCli, DemoClipTracksTheFaceInEveryFrame)
 	// calibrated and their appearance estimated.
 	EXPECT_NE(r.out.find("\"faces\":150,\"detector_runs\":1}"), std::string::npos) << r.out;
 	EXPECT_NE(r.out.find("\"fits\":150,\"calibrations\":1,\"appearances\":1}"), std::string::npos) << r.out;
+	// Every fitted frame is mapped to the configured target; v* comes one frame late (Eq. 6, k = 1).
+	EXPECT_NE(r.out.find("\"transformed\":149,\"unmapped\":0}"), std::string::npos) << r.out;
+}
+
+TEST(MoodcamCli, BadExpressionMapsTurnOnlyTheTransformOff)
+{
+	if (!std::filesystem::exists(MOODCAM_MODEL_DIR "/face_model.mcm"))
+		GTEST_SKIP() << "needs the converted models (native build)";
+	TempDir dir;
+	std::filesystem::create_directories(dir / "m");
+	for (const char *f : { "landmarks.mcm", "face_model.mcm" })
+		std::filesystem::copy_file(std::string(MOODCAM_MODEL_DIR "/") + f, dir / (std::string("m/") + f));
+	{
+		std::ofstream bad(dir / "m/expression_maps.mcm", std::ios::binary);
+		bad << "MCM1 truncated";
+	}
+	const ProcessResult r = runMoodcam({ "--frames", "3", "--size", "64x48", "--model-dir", dir / "m", "--output", "null", "--stats" });
+	ASSERT_EQ(r.exitCode, 0) << r.err;
+	EXPECT_NE(r.err.find("warning: expression transform off: model '" + (dir / "m/expression_maps.mcm") + "'"), std::string::npos)
+		<< r.err;
+	EXPECT_NE(r.err.find("the face is tracked but not transformed"), std::string::npos) << r.err;
+	EXPECT_NE(r.out.find("\"fit\""), std::string::npos) << r.out;
+	EXPECT_EQ(r.out.find("\"transform\""), std::string::npos) << r.out;
+	EXPECT_NE(r.out.find("\"frames_out\":3,"), std::string::npos) << r.out;
 }
 
 TEST(MoodcamCli, MissingFaceModelTurnsOnlyTheFitOff)

@@ -1,0 +1,173 @@
+// The shipped expression maps against the paper's linear baseline (Eq. 7) on held-out synthetic
+// speech: a separate classifier sees the target, the lips stay on the tracked ones, no added
+// jitter, and the Fig. 11 cases (corners down, a one-sided smile) stay consistent.
+#include "core/fit/face_model.hpp"
+#include "tools/train/mapping_evaluation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <memory>
+
+namespace moodcam::train {
+namespace {
+
+constexpr std::uint64_t kTestSeed = 700000, kClassifierSeed = 600000;
+
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+
+class MappingAcceptance : public ::testing::Test
+{
+protected:
+	static void SetUpTestSuite()
+	{
+		if (kSanitized)
+			return;
+		auto modelFile = nn::ModelFile::readFile(MOODCAM_MODEL_DIR "/face_model.mcm");
+		auto mapsFile = nn::ModelFile::readFile(MOODCAM_MODEL_DIR "/expression_maps.mcm");
+		if (!modelFile || !mapsFile)
+			return;
+		auto model = fit::FaceModel::load(*modelFile);
+		auto mapper = transform::ExpressionMapper::load(*mapsFile, nn::bestKernels());
+		ASSERT_TRUE(model && mapper) << (model ? mapper.status().message() : model.status().message());
+		model_ = std::make_unique<fit::FaceModel>(std::move(*model));
+		mapper_ = std::make_unique<transform::ExpressionMapper>(std::move(*mapper));
+		auto synth = ExpressionSynth::create(model_->expressionNames);
+		ASSERT_TRUE(synth) << synth.status().message();
+		synth_ = std::make_unique<ExpressionSynth>(std::move(*synth));
+		domains_ = { Expression::Neutral };
+		for (int t = 1; t < kNumTargetExpressions; ++t)
+			if (mapper_->has(static_cast<Expression>(t)))
+				domains_.push_back(static_cast<Expression>(t));
+		classifier_ = std::make_unique<DomainClassifier>(trainDomainClassifier(*synth_, domains_, 20, 300, kClassifierSeed));
+		for (int i = 0; i < 20; ++i)
+			test_.push_back(synth_->generate(Expression::Neutral, 300, kTestSeed + static_cast<std::uint64_t>(i)));
+	}
+	static void TearDownTestSuite()
+	{
+		classifier_.reset();
+		mapper_.reset();
+		synth_.reset();
+		model_.reset();
+	}
+	void SetUp() override
+	{
+		if (kSanitized)
+			GTEST_SKIP() << "a statistical run: the Release build runs it";
+		if (!mapper_)
+			GTEST_SKIP() << "face_model.mcm or expression_maps.mcm not in " MOODCAM_MODEL_DIR " (build natively)";
+	}
+	static transform::TemporalSettings temporal()
+	{
+		transform::TemporalSettings s;
+		s.followSource = transform::gazeShapes(*model_);
+		return s;
+	}
+	int shape(const char *name) const { return model_->expressionIndex(name); }
+
+	static inline std::unique_ptr<fit::FaceModel> model_;
+	static inline std::unique_ptr<transform::ExpressionMapper> mapper_;
+	static inline std::unique_ptr<ExpressionSynth> synth_;
+	static inline std::unique_ptr<DomainClassifier> classifier_;
+	static inline std::vector<Expression> domains_;
+	static inline std::vector<ExpressionSequence> test_;
+};
+
+TEST_F(MappingAcceptance, TheClassifierItselfTellsTheDomainsApart)
+{
+	// Held-out real samples of every domain: the judge must be good before it judges.
+	for (Expression d : domains_) {
+		std::vector<ExpressionSequence> seqs;
+		for (int i = 0; i < 5; ++i)
+			seqs.push_back(synth_->generate(d, 300, kTestSeed + 100 + static_cast<std::uint64_t>(i)));
+		EXPECT_GE(classifier_->fractionLabelled(stackFrames(seqs), d), 0.9f) << expressionName(d);
+	}
+}
+
+TEST_F(MappingAcceptance, TransformedNeutralIsSeenAsTheTargetWithTheLipsKept)
+{
+	ASSERT_GE(domains_.size(), 5u) << "happy, sad, angry and surprised are shipped";
+	const transform::LipBasis basis = transform::lipBasis(*model_);
+	for (std::size_t d = 1; d < domains_.size(); ++d) {
+		const Expression target = domains_[d];
+		const MappingScores ours = scoreMapping(*mapper_, basis, temporal(), *classifier_, MappingMethod::CycleGan,
+							Expression::Neutral, target, test_);
+		const MappingScores linear =
+			scoreMapping(*mapper_, basis, temporal(), *classifier_, MappingMethod::Linear, Expression::Neutral, target, test_);
+		std::printf("%-10s ours: %.1f%% target, lips %.3f mm, jitter %.5f | linear: %.1f%%, %.3f mm, %.5f | source jitter %.5f\n",
+			    expressionName(target), 100 * ours.labelledTarget, ours.lipErrorMm, ours.jitter, 100 * linear.labelledTarget,
+			    linear.lipErrorMm, linear.jitter, ours.sourceJitter);
+		EXPECT_GE(ours.labelledTarget, 0.9f) << expressionName(target);
+		EXPECT_LE(ours.lipErrorMm, 1.0f) << expressionName(target);
+		EXPECT_LE(ours.jitter, ours.sourceJitter) << expressionName(target);
+		EXPECT_EQ(ours.frames, 20 * 299); // every frame but the last comes out of the window
+	}
+}
+
+// Fig. 11: a neutral face with the mouth corners down. The linear map adds the mean smile and
+// keeps the frown (flat corners under raised cheeks); the mapping replaces the frown.
+TEST_F(MappingAcceptance, CornersDownBecomeAConsistentSmile)
+{
+	ASSERT_TRUE(mapper_->has(Expression::Happy));
+	const int frownL = shape("mouthFrown_L"), frownR = shape("mouthFrown_R");
+	double ours = 0.0, linear = 0.0;
+	int n = 0;
+	for (const ExpressionVector &frame : test_[0].frames) {
+		ExpressionVector v = frame, g, l;
+		v(frownL) = v(frownR) = 0.35f;
+		float c = 0.0f;
+		mapper_->map(Expression::Neutral, Expression::Happy, v, g, c);
+		mapper_->mapLinear(Expression::Neutral, Expression::Happy, v, l);
+		ours += 0.5 * (g(frownL) + g(frownR));
+		linear += 0.5 * (l(frownL) + l(frownR));
+		++n;
+	}
+	std::printf("frown kept under a smile: ours %.3f, linear %.3f\n", ours / n, linear / n);
+	EXPECT_GT(linear / n, 0.3);
+	EXPECT_LT(ours / n, linear / n - 0.15);
+}
+
+// The asymmetric case: a smile on one side only, against the same smile on the other side, so
+// that any side a map prefers by itself cancels. Measured: how much of the side shows in the
+// output's smile and in its cheeks (which do not smile in the input). The linear map moves both
+// cheeks by the same mean delta, so its cheeks come out level whatever the side: it flattens the
+// asymmetry the target's one-sided smiles have. The mapping's response is printed; the shipped
+// maps do not yet follow the side (see the README).
+TEST_F(MappingAcceptance, AOneSidedSmileAgainstItsMirror)
+{
+	ASSERT_TRUE(mapper_->has(Expression::Happy));
+	const int smileL = shape("mouthSmile_L"), smileR = shape("mouthSmile_R"), cheekL = shape("cheekSquint_L"),
+		  cheekR = shape("cheekSquint_R");
+	double ours[2] = {}, linear[2] = {};
+	int n = 0;
+	for (const ExpressionVector &frame : test_[1].frames) {
+		ExpressionVector left = frame, right = frame;
+		left(smileL) = std::min(1.0f, frame(smileL) + 0.2f);
+		right(smileR) = std::min(1.0f, frame(smileR) + 0.2f);
+		ExpressionVector gl, gr, ll, lr;
+		float c = 0.0f;
+		mapper_->map(Expression::Neutral, Expression::Happy, left, gl, c);
+		mapper_->map(Expression::Neutral, Expression::Happy, right, gr, c);
+		mapper_->mapLinear(Expression::Neutral, Expression::Happy, left, ll);
+		mapper_->mapLinear(Expression::Neutral, Expression::Happy, right, lr);
+		const auto side = [&](const ExpressionVector &a, const ExpressionVector &b, int l, int r) {
+			return 0.5 * ((a(l) - a(r)) - (b(l) - b(r)));
+		};
+		ours[0] += side(gl, gr, smileL, smileR);
+		ours[1] += side(gl, gr, cheekL, cheekR);
+		linear[0] += side(ll, lr, smileL, smileR);
+		linear[1] += side(ll, lr, cheekL, cheekR);
+		++n;
+	}
+	std::printf("side of a 0.2 one-sided smile in the output: smile ours %.3f linear %.3f; cheeks ours %.3f linear %.3f\n", ours[0] / n,
+		    linear[0] / n, ours[1] / n, linear[1] / n);
+	EXPECT_GT(linear[0] / n, 0.1); // the smile itself keeps most of its side under the linear map
+	EXPECT_LT(std::fabs(linear[1] / n), 1e-3); // but the cheeks are level: flattened
+	EXPECT_TRUE(std::isfinite(ours[0]) && std::isfinite(ours[1]));
+}
+
+} // namespace
+} // namespace moodcam::train
