@@ -96,11 +96,11 @@ if(TARGET moodcam-models)
   add_dependencies(core_fit_test moodcam-models)
 endif()
 
-# The expression-mapping training tools: data, trainer, CLI.
+# The expression-mapping training tools: data, trainer, CLI. Host tools: not run under qemu.
 moodcam_test(tools_train_test
   SOURCES tools/train/expression_data_test.cpp tools/train/cyclegan_test.cpp
   LIBS moodcam_train
-  LABEL qemu
+  LABEL host
   TIMEOUT 300)
 if(NOT CMAKE_CROSSCOMPILING)
   moodcam_test(moodcam_train_cli_test

@@ -347,10 +347,9 @@ CycleGan::StepLosses CycleGan::step(const Eigen::MatrixXf &xBatch, const Eigen::
 		f_.backward(fx, dIdentity);
 	}
 	if (s.keepWeight > 0.0f) {
-		// Keeping term (not in the paper): ‖G(x) − x‖₁ + ‖F(y) − y‖₁, weight keepWeight · λ. Both
-		// domains are mirror-symmetric, so Eq. 3–5 cannot tell a left smile from a right one; an
-		// L1 price on change makes the map alter only what the target needs, on the side the
-		// source already leans to, and leave speech as it is.
+		// Keeping term (not in the paper): ‖G(x) − x‖₁ + ‖F(y) − y‖₁, weight keepWeight · λ. Eq. 3–5
+		// accept any rearrangement of the domains (a mouth that closes when the source opens); an
+		// L1 price on change makes the map alter what the target needs and leave the rest.
 		Eigen::MatrixXf dKeep;
 		losses.identity += cycleLoss(gx.output, xBatch, s.keepWeight * s.lambda, dKeep);
 		dGx += dKeep;

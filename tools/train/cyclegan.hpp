@@ -120,8 +120,9 @@ struct CycleGanSettings {
 	// code, not the paper). Eq. 3–5 leave the correspondence of dimensions open; this term favours
 	// keeping speech shapes as they are. 0: off, as in the paper.
 	float identityWeight = 0.0f;
-	// Keeping term ‖G(x) − x‖₁ + ‖F(y) − y‖₁, weighted keepWeight · λ (not in the paper): breaks the
-	// mirror ambiguity of Eq. 3–5 (a left smile mapped to a right one). 0: off.
+	// Keeping term ‖G(x) − x‖₁ + ‖F(y) − y‖₁, weighted keepWeight · λ (not in the paper): of the
+	// maps Eq. 3–5 accept, it prefers the one that changes least, so speech passes through instead of
+	// being inverted. 0: off.
 	float keepWeight = 0.0f;
 	std::uint64_t seed = 1;
 	int logEvery = 100; // 0: no log

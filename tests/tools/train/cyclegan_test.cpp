@@ -413,6 +413,52 @@ TEST(CycleGan, LearnsAnUnpairedShiftOfABox)
 		    u.worstMeanFy, u.cycleX, u.dyReal, u.dyFake, u.weakestMatch);
 }
 
+// Two "speech" axes with the same spread in both domains and two "emotion" axes that shift: Eq. 3–5
+// accept the speech axes inverted (v → 1 − v) or lost as readily as kept (without the term this
+// seed inverts one and loses the other: corr −0.99 and 0.13). The keeping term prices every change
+// of G(x) from x (L1): keeping them costs nothing, so each follows its own input.
+TEST(CycleGan, KeepingTermLeavesWhatBothDomainsShare)
+{
+	std::mt19937_64 rng(41);
+	const auto domain = [&](float lo, float hi, int count) {
+		Eigen::MatrixXf d(4, count);
+		d.topRows(2) = uniformMatrix(2, count, lo, hi, rng);
+		d.bottomRows(2) = uniformMatrix(2, count, 0.2f, 0.8f, rng);
+		return d;
+	};
+	const Eigen::MatrixXf x = domain(0.1f, 0.4f, 2000), y = domain(0.55f, 0.85f, 2000), test = domain(0.1f, 0.4f, 2000);
+	CycleGanSettings s;
+	s.hidden = 32;
+	s.learningRate = 1e-3f;
+	s.normaliseInputs = true;
+	s.steps = 6000;
+	s.seed = 1;
+	const auto sharedAxes = [&](const CycleGan &gan, float &shiftedMean) {
+		const Eigen::MatrixXf g = gan.g().predict(test);
+		shiftedMean = g.topRows(2).mean();
+		float weakest = 1.0f;
+		for (int i = 2; i < 4; ++i) {
+			const Eigen::VectorXf a = test.row(i).transpose().array() - test.row(i).mean();
+			const Eigen::VectorXf b = g.row(i).transpose().array() - g.row(i).mean();
+			weakest = std::min(weakest, a.dot(b) / (a.norm() * b.norm() + 1e-12f));
+		}
+		return weakest;
+	};
+	CycleGan plain;
+	plain.train(x, y, s);
+	s.keepWeight = 0.3f;
+	CycleGan keeping;
+	keeping.train(x, y, s);
+	float plainMean = 0.0f, keepingMean = 0.0f;
+	const float plainCorr = sharedAxes(plain, plainMean), keepingCorr = sharedAxes(keeping, keepingMean);
+	std::printf("shared axes, weakest corr(x_i, G(x)_i): %.3f without the keeping term, %.3f with it\n", plainCorr, keepingCorr);
+	EXPECT_LT(plainCorr, 0.5f);
+	EXPECT_GT(keepingCorr, 0.95f);
+	EXPECT_NEAR(keepingMean, 0.70f, 0.05f); // and the shifted axes still reach Y
+	EXPECT_GT(keeping.history().back().identity, 0.0f);
+	EXPECT_EQ(plain.history().back().identity, 0.0f);
+}
+
 // folded() is the same function without the normalisation, as the converter needs it.
 TEST(TrainableMlp, FoldedNormalisationIsTheSameFunction)
 {
