@@ -6,6 +6,9 @@ add_library(moodcam_core STATIC
   base/image.cpp
   base/status.cpp
   camera/reconnect_policy.cpp
+  composite/composite_stage.cpp
+  composite/cpu_layers.cpp
+  composite/face_layers.cpp
   face/face_crop.cpp
   face/face_stage.cpp
   face/face_tracker.cpp

@@ -12,6 +12,7 @@
 #include "firmware/stats_report.hpp"
 #include "platform/api/clock.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -149,6 +150,22 @@ int runApp(const std::vector<std::string> &args)
 			if (auto transform = makeTransformStage(cfg.models, cfg.effect, model, &controls.target); transform) {
 				if (Status s = pipeline.addStage(std::move(transform.value())); !s)
 					return fail(kExitUsage, s);
+				std::string why;
+				auto compositor = makeCompositor(cfg.effect.compositor, &why);
+				if (compositor) {
+					if (!why.empty())
+						info(cfg, "compositor: cpu (" + why + ")");
+					info(cfg, std::string("compositor: ") + compositor.value()->name());
+					// Live: a frame whose earlier stages ran past their share of the frame goes out unchanged.
+					const double skipAfterMs =
+						in.live ? std::max(0.0, cfg.budgets.frameMs - cfg.budgets.compositeMs) : 0.0;
+					if (Status s = pipeline.addStage(makeCompositeStage(
+						    cfg.effect, skipAfterMs, model, std::move(compositor.value()), &controls.passthrough));
+					    !s)
+						return fail(kExitUsage, s);
+				} else {
+					warn(compositor.status().message() + "; the face is transformed but not re-rendered");
+				}
 			} else {
 				warn(transform.status().message() + "; the face is tracked but not transformed");
 			}
@@ -163,11 +180,12 @@ int runApp(const std::vector<std::string> &args)
 	loopSettings.queueDepth = cfg.pipeline.queueDepth;
 	loopSettings.maxFrames = cfg.input.frames;
 	loopSettings.dropWhenBehind = in.live;
+	loopSettings.sideBySide = options.sideBySide;
 	// Before the sink opens: an input we cannot take must not truncate an existing output file.
 	if (Status s = loop.configure(loopSettings); !s)
 		return fail(kExitInput, s);
 
-	if (Status s = sink.value()->open({ in.width, in.height, in.fps }); !s)
+	if (Status s = sink.value()->open({ options.sideBySide ? 2 * in.width : in.width, in.height, in.fps }); !s)
 		return fail(kExitOutput, s);
 	info(cfg, "output: " + sink.value()->description() + ", expression " + expressionName(cfg.effect.expression));
 

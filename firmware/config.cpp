@@ -27,6 +27,19 @@ const char *logLevelName(LogLevel level) noexcept
 	return "unknown";
 }
 
+const char *compositorKindName(CompositorKind kind) noexcept
+{
+	switch (kind) {
+	case CompositorKind::Auto:
+		return "auto";
+	case CompositorKind::Gles:
+		return "gles";
+	case CompositorKind::Cpu:
+		return "cpu";
+	}
+	return "unknown";
+}
+
 bool operator==(const ButtonAction &a, const ButtonAction &b) { return a.line == b.line && a.action == b.action; }
 
 bool operator==(const Config &a, const Config &b)
@@ -37,13 +50,14 @@ bool operator==(const Config &a, const Config &b)
 	       ai.realtime == bi.realtime && a.output.sink == b.output.sink && a.output.codec == b.output.codec &&
 	       a.output.v4l2Format == b.output.v4l2Format && a.effect.expression == b.effect.expression &&
 	       a.effect.intensity == b.effect.intensity && a.effect.transitionMs == b.effect.transitionMs &&
-	       a.buttons.chip == b.buttons.chip && a.buttons.debounceMs == b.buttons.debounceMs &&
-	       a.buttons.longPressMs == b.buttons.longPressMs && a.buttons.ledLine == b.buttons.ledLine && a.buttons.map == b.buttons.map &&
-	       a.models.landmarks == b.models.landmarks && a.models.faceModel == b.models.faceModel &&
-	       a.models.expressionMaps == b.models.expressionMaps && a.models.detector == b.models.detector && a.log.level == b.log.level &&
-	       a.log.healthIntervalS == b.log.healthIntervalS && a.log.minFps == b.log.minFps && ab.frameMs == bb.frameMs &&
-	       ab.detectMs == bb.detectMs && ab.landmarksMs == bb.landmarksMs && ab.fitMs == bb.fitMs && ab.mlpUs == bb.mlpUs &&
-	       ab.qpUs == bb.qpUs && ab.compositeMs == bb.compositeMs && a.pipeline.queueDepth == b.pipeline.queueDepth;
+	       a.effect.compositor == b.effect.compositor && a.buttons.chip == b.buttons.chip &&
+	       a.buttons.debounceMs == b.buttons.debounceMs && a.buttons.longPressMs == b.buttons.longPressMs &&
+	       a.buttons.ledLine == b.buttons.ledLine && a.buttons.map == b.buttons.map && a.models.landmarks == b.models.landmarks &&
+	       a.models.faceModel == b.models.faceModel && a.models.expressionMaps == b.models.expressionMaps &&
+	       a.models.detector == b.models.detector && a.log.level == b.log.level && a.log.healthIntervalS == b.log.healthIntervalS &&
+	       a.log.minFps == b.log.minFps && ab.frameMs == bb.frameMs && ab.detectMs == bb.detectMs && ab.landmarksMs == bb.landmarksMs &&
+	       ab.fitMs == bb.fitMs && ab.mlpUs == bb.mlpUs && ab.qpUs == bb.qpUs && ab.compositeMs == bb.compositeMs &&
+	       a.pipeline.queueDepth == b.pipeline.queueDepth;
 }
 
 namespace {
@@ -300,6 +314,16 @@ void readButtonMap(Checker &c, ButtonsConfig &buttons)
 	buttons.map = std::move(map);
 }
 
+bool parseCompositorKind(const std::string &s, CompositorKind &out)
+{
+	for (CompositorKind k : { CompositorKind::Auto, CompositorKind::Gles, CompositorKind::Cpu })
+		if (s == compositorKindName(k)) {
+			out = k;
+			return true;
+		}
+	return false;
+}
+
 Result<Config> check(const toml::table &root, const std::string &name)
 {
 	Config cfg;
@@ -336,6 +360,7 @@ Result<Config> check(const toml::table &root, const std::string &name)
 	c.choice("expression", cfg.effect.expression, parseExpressionString, expressionNameList());
 	c.number("intensity", cfg.effect.intensity, 0.0, 1.0);
 	c.integer("transition_ms", cfg.effect.transitionMs, 0, 5000);
+	c.choice("compositor", cfg.effect.compositor, parseCompositorKind, "auto, gles, cpu");
 
 	c.section("buttons");
 	c.text("chip", cfg.buttons.chip);

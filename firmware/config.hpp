@@ -29,10 +29,16 @@ struct OutputConfig {
 	PixelFormat v4l2Format = PixelFormat::Yuyv; // what a v4l2 output sends: yuyv or nv12
 };
 
+// Who re-renders and blends the face: the GPU (GLES through EGL), the CPU reference, or the GPU
+// when an EGL display opens and the CPU otherwise.
+enum class CompositorKind { Auto, Gles, Cpu };
+const char *compositorKindName(CompositorKind kind) noexcept;
+
 struct EffectConfig {
 	Expression expression = Expression::Neutral;
 	double intensity = 1.0; // 0: source expression, 1: full target
 	int transitionMs = 300; // cross-fade when the target or the effect changes
+	CompositorKind compositor = CompositorKind::Auto;
 };
 
 struct ButtonAction {

@@ -1,6 +1,7 @@
 // Model and detector loading for the face stage.
 #include "firmware/face_models.hpp"
 
+#include "core/composite/composite_stage.hpp"
 #include "core/face/face_stage.hpp"
 #include "core/fit/fit_stage.hpp"
 #include "core/nn/model_file.hpp"
@@ -49,6 +50,16 @@ Result<std::unique_ptr<Stage>> makeTransformStage(const ModelsConfig &models, co
 	s.target = target;
 	return std::unique_ptr<Stage>(std::make_unique<transform::TransformStage>(
 		std::make_unique<transform::ExpressionMapper>(std::move(*mapper)), transform::lipBasis(model), s));
+}
+
+std::unique_ptr<Stage> makeCompositeStage(const EffectConfig &effect, double skipAfterMs, const fit::FaceModel &model,
+					  std::unique_ptr<composite::Compositor> compositor, const std::atomic<bool> *passthrough)
+{
+	composite::CompositeStageSettings s;
+	s.fadeMs = effect.transitionMs;
+	s.skipAfterMs = skipAfterMs;
+	s.passthrough = passthrough;
+	return std::make_unique<composite::CompositeStage>(model, std::move(compositor), s);
 }
 
 } // namespace moodcam

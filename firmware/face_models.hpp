@@ -1,6 +1,7 @@
 // Loads the face stages' files (landmark model, detector cascade, 3D face model, expression maps) into pipeline stages.
 #pragma once
 
+#include "core/composite/compositor.hpp"
 #include "core/fit/fit_stage.hpp"
 #include "core/pipeline/stage.hpp"
 #include "firmware/config.hpp"
@@ -18,5 +19,10 @@ Result<std::unique_ptr<fit::FitStage>> makeFitStage(const ModelsConfig &models);
 // selection the buttons change, read per frame.
 Result<std::unique_ptr<Stage>> makeTransformStage(const ModelsConfig &models, const EffectConfig &effect, const fit::FaceModel &model,
 						  const std::atomic<Expression> *target);
+
+// The "composite" stage: the transformed face blended into its frame by `compositor`, with the
+// effect's cross-fade and the fail-safe (skipAfterMs > 0: a frame later than that goes out unchanged).
+std::unique_ptr<Stage> makeCompositeStage(const EffectConfig &effect, double skipAfterMs, const fit::FaceModel &model,
+					  std::unique_ptr<composite::Compositor> compositor, const std::atomic<bool> *passthrough);
 
 } // namespace moodcam

@@ -20,16 +20,20 @@ Status FrameLoop::configure(const FrameLoopSettings &settings)
 	if (settings.queueDepth < 1 || settings.queueDepth > FrameQueue::kMaxDepth)
 		return invalidArgument("queue depth " + std::to_string(settings.queueDepth) + " is outside 1.." +
 				       std::to_string(FrameQueue::kMaxDepth));
+	if (pipeline_.outputDelay() > 1)
+		return invalidArgument("pipeline delays frames by " + std::to_string(pipeline_.outputDelay()) +
+				       "; the frame loop holds back at most 1");
 	settings_ = settings;
 	const SourceInfo &info = source_.info();
 	if (info.width > kMaxFrameSide || info.height > kMaxFrameSide)
 		return invalidArgument(info.description + ": frames of " + std::to_string(info.width) + "x" + std::to_string(info.height) +
 				       " are larger than " + std::to_string(kMaxFrameSide) + "x" + std::to_string(kMaxFrameSide) +
 				       " (set input.width/height or --size to scale them)");
-	// Every slot that can be out at once: capture (1) + in-queue + pipeline (1) + out-queue +
-	// sink (1). Drop-oldest keeps each queue within its depth, so capture always finds a slot.
-	const int slots = 2 * settings.queueDepth + 3;
-	return pool_.configure(settings.format, info.width, info.height, slots).withContext("frame pool");
+	// Every slot that can be out at once: capture (1) + in-queue + pipeline (1 + the frame a
+	// delaying stage holds back) + out-queue + sink (1). Drop-oldest keeps each queue within its
+	// depth, so capture always finds a slot.
+	const int slots = 2 * settings.queueDepth + 3 + pipeline_.outputDelay();
+	return pool_.configure(settings.format, info.width, info.height, slots, settings.sideBySide).withContext("frame pool");
 }
 
 void FrameLoop::fail(const char *message) noexcept
@@ -72,6 +76,8 @@ void FrameLoop::captureThread() noexcept
 		}
 		consecutiveErrors = 0;
 		captureTimes_.add(end - start);
+		if (settings_.sideBySide)
+			copyImage(frame.image, frame.original);
 		frame.sequence = sequence++;
 		const std::int64_t sensorNs = source_.lastTimestampNs();
 		frame.captureNs = sensorNs >= 0 ? sensorNs : end;
@@ -99,7 +105,7 @@ void FrameLoop::sinkThread() noexcept
 		if (r == FrameQueue::PopResult::Timeout)
 			continue;
 		const std::int64_t start = clock_.nowNs();
-		const bool ok = sink_.write(lease->image);
+		const bool ok = sink_.write(lease->whole.empty() ? lease->image : lease->whole);
 		const std::int64_t end = clock_.nowNs();
 		outputTimes_.add(end - start);
 		if (!ok) {
@@ -135,9 +141,17 @@ Status FrameLoop::run()
 	std::thread capture([this] { captureThread(); });
 	std::thread sink([this] { sinkThread(); });
 
-	FrameLease lease;
+	FrameLease lease, held; // held: the frame a delaying stage edits next pass (see FrameContext)
+	const bool delaying = pipeline_.outputDelay() > 0;
 	FrameContext ctx;
 	bool interrupted = false;
+	const auto send = [&](FrameLease &out) {
+		if (settings_.dropWhenBehind)
+			counters_.dropped.fetch_add(outQueue.pushDropOldest(std::move(out)), std::memory_order_relaxed);
+		else if (!outQueue.pushWait(std::move(out)))
+			counters_.dropped.fetch_add(1, std::memory_order_relaxed);
+		out.reset();
+	};
 	for (;;) {
 		// A read that blocks (a camera waiting for a frame) must not hold up a stop.
 		if (!interrupted && stopRequested()) {
@@ -151,15 +165,21 @@ Status FrameLoop::run()
 			continue;
 		ctx = FrameContext {};
 		ctx.frame = &lease.frame();
+		ctx.delayed = held ? &held.frame() : nullptr;
 		pipeline_.process(ctx, clock_);
 		if (observer_)
 			observer_->onFrame(ctx, clock_.nowNs());
-		if (settings_.dropWhenBehind)
-			counters_.dropped.fetch_add(outQueue.pushDropOldest(std::move(lease)), std::memory_order_relaxed);
-		else if (!outQueue.pushWait(std::move(lease)))
-			counters_.dropped.fetch_add(1, std::memory_order_relaxed);
-		lease.reset();
+		if (!delaying) {
+			send(lease);
+			continue;
+		}
+		if (held)
+			send(held);
+		held = std::move(lease);
 	}
+	// The last frame a delaying stage held back goes out as it was captured: nothing is lost.
+	if (held)
+		send(held);
 	outQueue.close();
 	capture.join();
 	sink.join();

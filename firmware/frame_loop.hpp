@@ -26,6 +26,8 @@ struct FrameLoopSettings {
 	// row; single failures are counted and skipped. A non-live run ends at the first failure.
 	int maxConsecutiveSourceErrors = 100;
 	int maxConsecutiveSinkErrors = 100;
+	// Frames twice as wide: the input as captured on the left, the output on the right.
+	bool sideBySide = false;
 };
 
 // Counters written by the loop's threads; read them after run() (or as relaxed snapshots).

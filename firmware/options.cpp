@@ -8,7 +8,8 @@ namespace moodcam {
 const char *usageText() noexcept
 {
 	return "usage: moodcam [--config FILE] [--input SOURCE] [--output SINK] [--frames N]\n"
-	       "               [--expression NAME] [--size WxH] [--model-dir DIR] [--stats] [--help] [--version]\n"
+	       "               [--expression NAME] [--size WxH] [--model-dir DIR] [--side-by-side] [--stats]\n"
+	       "               [--help] [--version]\n"
 	       "  --config FILE      settings (TOML); default /etc/moodcam/moodcam.toml if it exists\n"
 	       "  --input SOURCE     video file, image, folder of images, or test-pattern\n"
 	       "  --output SINK      null, video file (.mp4 .avi .mkv .mov), folder/ or frames/%06d.png\n"
@@ -16,6 +17,7 @@ const char *usageText() noexcept
 	       "  --expression NAME  neutral, happy, sad, angry, surprised, disgusted, fearful\n"
 	       "  --size WxH         frame size of the pipeline; 0x0 keeps the input's size\n"
 	       "  --model-dir DIR    read the model files named in [models] from DIR instead\n"
+	       "  --side-by-side     write the input and the output next to each other (twice as wide)\n"
 	       "  --stats            at exit, print one JSON object with frame counts, FPS and per-stage times\n";
 }
 
@@ -56,6 +58,8 @@ Result<Options> parseOptions(const std::vector<std::string> &args)
 			o.version = true;
 		} else if (flag == "--stats") {
 			o.stats = true;
+		} else if (flag == "--side-by-side") {
+			o.sideBySide = true;
 		} else if (flag == "--config") {
 			MOODCAM_TRY(takeValue());
 			o.configPath = value;

@@ -19,6 +19,7 @@ struct Options {
 	std::optional<std::pair<int, int>> size;
 	std::optional<std::string> modelDir; // replaces the folder of every [models] file but the detector
 	bool stats = false;
+	bool sideBySide = false; // the output shows the input on the left, the result on the right
 	bool help = false;
 	bool version = false;
 };

@@ -11,6 +11,7 @@
 #include "platform/system/health_text.hpp"
 #include "platform/v4l2/v4l2_camera_source.hpp"
 #include "platform/v4l2/v4l2_output_sink.hpp"
+#include "platform/vision/cpu_compositor.hpp"
 #include "platform/vision/status_card.hpp"
 #if MOODCAM_HAVE_LIBCAMERA
 #include "platform/libcamera/libcamera_source.hpp"
@@ -114,6 +115,27 @@ Result<std::unique_ptr<VideoSink>> makeSink(const OutputConfig &output)
 		return makeVideoFileSink(sink, output.codec);
 	return invalidArgument("output '" + sink +
 			       "': unknown kind of output; use null, a video file (.mp4, .avi, .mkv, .mov), a folder/ or frames/%06d.png");
+}
+
+Result<std::unique_ptr<composite::Compositor>> makeCompositor(CompositorKind kind, std::string *note)
+{
+	if (kind == CompositorKind::Cpu)
+		return composite::makeCpuCompositor();
+#if MOODCAM_HAVE_GLES
+	auto gl = GlesCompositor::open(EglPlatform::Auto);
+	if (gl)
+		return std::unique_ptr<composite::Compositor>(std::move(*gl));
+	if (kind == CompositorKind::Gles)
+		return gl.status();
+	if (note)
+		*note = gl.status().message();
+#else
+	if (kind == CompositorKind::Gles)
+		return unavailable("compositor 'gles': this build has no EGL/GLES (MOODCAM_WITH_GLES)");
+	if (note)
+		*note = "this build has no EGL/GLES";
+#endif
+	return composite::makeCpuCompositor();
 }
 
 std::unique_ptr<ServiceNotifier> makeNotifier()

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "core/base/clock.hpp"
+#include "core/composite/compositor.hpp"
 #include "firmware/config.hpp"
 #include "platform/api/camera_source.hpp"
 #include "platform/api/health_log.hpp"
@@ -24,6 +25,10 @@ struct CameraWatch {
 Result<std::unique_ptr<CameraSource>> makeSource(const InputConfig &input, Clock &clock, CameraWatch watch = {});
 // The sink the config names (not yet opened).
 Result<std::unique_ptr<VideoSink>> makeSink(const OutputConfig &output);
+
+// The compositor the config asks for. Auto: GLES when an EGL display (GBM on the box, surfaceless
+// Mesa elsewhere) opens, otherwise the CPU reference; `note` then says why the GPU is not used.
+Result<std::unique_ptr<composite::Compositor>> makeCompositor(CompositorKind kind, std::string *note = nullptr);
 
 // sd_notify under systemd (NOTIFY_SOCKET set, built with libsystemd); otherwise one that does nothing.
 std::unique_ptr<ServiceNotifier> makeNotifier();

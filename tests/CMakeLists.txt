@@ -57,6 +57,17 @@ moodcam_test(core_nn_test
   LABEL qemu
   TIMEOUT 300)
 
+moodcam_test(core_composite_test
+  SOURCES core/composite/composite_test.cpp
+  LIBS moodcam_core
+  LABEL qemu)
+
+moodcam_test(cpu_compositor_test
+  SOURCES platform/vision/cpu_compositor_test.cpp
+  LIBS moodcam_core moodcam_platform_vision ${OpenCV_LIBS}
+  LABEL qemu)
+target_include_directories(cpu_compositor_test PRIVATE ${OpenCV_INCLUDE_DIRS})
+
 moodcam_test(core_transform_test
   SOURCES core/transform/expression_mapper_test.cpp core/transform/temporal_transform_test.cpp
           core/transform/transform_stage_test.cpp

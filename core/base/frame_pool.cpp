@@ -40,7 +40,7 @@ void FrameLease::reset() noexcept
 	}
 }
 
-Status FramePool::configure(PixelFormat format, int width, int height, int count)
+Status FramePool::configure(PixelFormat format, int width, int height, int count, bool sideBySide)
 {
 	assert(busy_.load() == 0 && "reconfigured while leases are out");
 	if (count < 1 || count > kMaxFrames)
@@ -48,12 +48,25 @@ Status FramePool::configure(PixelFormat format, int width, int height, int count
 	if (!sizeValidFor(format, width, height))
 		return invalidArgument("frame size " + std::to_string(width) + "x" + std::to_string(height) + " is not valid for " +
 				       pixelFormatName(format));
-	const std::size_t bytes = imageBytes(format, width, height);
+	if (sideBySide && format != PixelFormat::Bgr888 && format != PixelFormat::Rgb888)
+		return invalidArgument(std::string("side-by-side frames need a packed RGB format, not ") + pixelFormatName(format));
+	const int storedWidth = sideBySide ? 2 * width : width;
+	const std::size_t bytes = imageBytes(format, storedWidth, height);
 	const std::size_t slotBytes = (bytes + kSlotAlign - 1) / kSlotAlign * kSlotAlign;
 	storage_.reset(
 		static_cast<std::uint8_t *>(::operator new[](slotBytes *static_cast<std::size_t>(count), std::align_val_t(kSlotAlign))));
-	for (int i = 0; i < count; ++i)
-		frames_[i] = Frame { packedView(storage_.get() + slotBytes * static_cast<std::size_t>(i), format, width, height), 0, 0 };
+	for (int i = 0; i < count; ++i) {
+		Frame &f = frames_[i];
+		f = Frame {};
+		f.whole = packedView(storage_.get() + slotBytes * static_cast<std::size_t>(i), format, storedWidth, height);
+		f.image = f.whole;
+		if (sideBySide) {
+			f.original = f.whole;
+			f.original.width = width;
+			f.image = f.original;
+			f.image.planes[0] += 3 * static_cast<std::size_t>(width);
+		}
+	}
 	count_ = count;
 	format_ = format;
 	width_ = width;

@@ -12,9 +12,13 @@ namespace moodcam {
 
 // One frame: pixels in a pool slot plus what the loop knows about them.
 struct Frame {
-	ImageView image;
+	ImageView image; // what the pipeline reads and edits
 	std::uint64_t sequence = 0; // capture order, from 0
 	std::int64_t captureNs = 0; // clock time when the source delivered it
+	// Side by side (FramePool::configure): the left half, for the input as captured; image is
+	// then the right half. Empty otherwise.
+	ImageView original;
+	ImageView whole; // what goes out: image, or both halves side by side (empty: image)
 };
 
 class FramePool;
@@ -56,8 +60,10 @@ public:
 	// All leases must be gone before the pool is destroyed or reconfigured.
 	~FramePool() = default;
 
-	// Allocates count buffers of the given shape. May fail on bad shape or count.
-	Status configure(PixelFormat format, int width, int height, int count);
+	// Allocates count buffers of the given shape. May fail on bad shape or count. sideBySide:
+	// each buffer is twice as wide, image its right half and original its left (packed RGB
+	// formats only).
+	Status configure(PixelFormat format, int width, int height, int count, bool sideBySide = false);
 
 	// A free slot, or an empty lease when all are out. Lock-free, allocation-free, thread-safe.
 	FrameLease acquire() noexcept;

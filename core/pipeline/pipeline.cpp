@@ -1,6 +1,7 @@
 // Stage list: configure in order, process in order with per-stage timing.
 #include "core/pipeline/pipeline.hpp"
 
+#include <algorithm>
 #include <string>
 
 namespace moodcam {
@@ -24,11 +25,21 @@ Status Pipeline::configure(const PipelineSettings &settings)
 
 void Pipeline::process(FrameContext &ctx, const Clock &clock) noexcept
 {
+	const std::int64_t first = clock.nowNs();
 	for (std::size_t i = 0; i < stages_.size(); ++i) {
 		const std::int64_t start = clock.nowNs();
+		ctx.elapsedNs = start - first;
 		stages_[i]->process(ctx);
 		times_[i].add(clock.nowNs() - start);
 	}
+}
+
+int Pipeline::outputDelay() const noexcept
+{
+	int delay = 0;
+	for (const auto &stage : stages_)
+		delay = std::max(delay, stage->delayFrames());
+	return delay;
 }
 
 } // namespace moodcam

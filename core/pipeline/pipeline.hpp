@@ -23,6 +23,9 @@ public:
 	// Runs every stage in order, timing each with clock into stageTimes(i). Allocation-free.
 	void process(FrameContext &ctx, const Clock &clock) noexcept;
 
+	// Frames between capture and output: the largest delayFrames() of the stages.
+	int outputDelay() const noexcept;
+
 	std::size_t stageCount() const noexcept { return stages_.size(); }
 	const char *stageName(std::size_t i) const noexcept { return stages_[i]->name(); }
 	const Stage &stage(std::size_t i) const noexcept { return *stages_[i]; }

@@ -26,8 +26,13 @@ struct PipelineSettings {
 // The per-frame state that stages read and fill in. The frame's pixels are edited in place;
 // later stages add their results (box, landmarks, fit, ...) here as fixed-size members.
 struct FrameContext {
-	Frame *frame = nullptr;
-	bool effectApplied = false; // false: the original frame goes out unchanged
+	Frame *frame = nullptr; // the frame just captured
+	// With a stage that delays (delayFrames() > 0): the frame that many frames back, which goes out
+	// after this pass; null until the pipeline has filled. Stages before the delaying one only
+	// read ctx.frame, so this one still holds its captured pixels when the delaying stage edits it.
+	Frame *delayed = nullptr;
+	bool effectApplied = false; // false: the frame that goes out is the original
+	std::int64_t elapsedNs = 0; // time spent on this frame by the stages before the running one
 	FaceResult face; // the "landmarks" stage's result
 	fit::FitResult fit; // the "fit" stage's: pose, camera, expression of the face
 	const fit::IdentityVector *identity = nullptr; // the person being fitted (set by "fit")
@@ -51,6 +56,8 @@ public:
 	virtual Status configure(const PipelineSettings &settings) = 0;
 	// No heap, no locks, no syscalls, bounded loops.
 	virtual void process(FrameContext &ctx) noexcept = 0;
+	// Frames this stage holds back: it edits ctx.delayed rather than ctx.frame (0 or 1).
+	virtual int delayFrames() const noexcept { return 0; }
 	// Writes up to max counters; read from another thread, so values are snapshots.
 	virtual int counters(StageCounter *out, int max) const noexcept
 	{

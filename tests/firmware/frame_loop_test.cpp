@@ -2,6 +2,7 @@
 // clean stops and failures that name their cause.
 #include "firmware/frame_loop.hpp"
 
+#include "core/base/owned_image.hpp"
 #include "platform/api/clock.hpp"
 #include "platform/fake/fake_camera.hpp"
 #include "platform/fake/recording_sink.hpp"
@@ -288,4 +289,82 @@ TEST(FrameLoop, RejectsBadQueueDepth)
 	settings.queueDepth = 0;
 	EXPECT_FALSE(loop.configure(settings).isOk());
 	EXPECT_FALSE(loop.run().isOk());
+}
+
+namespace {
+
+// Holds one frame back, as the compositor does: marks the delayed frame (first pixel = 255, 0, 255)
+// and checks it is the one captured just before the current.
+class DelayingStage final : public Stage
+{
+public:
+	const char *name() const noexcept override { return "delaying"; }
+	int delayFrames() const noexcept override { return 1; }
+	Status configure(const PipelineSettings &) override { return Status::ok(); }
+	void process(FrameContext &ctx) noexcept override
+	{
+		++calls;
+		if (!ctx.delayed)
+			return;
+		if (ctx.delayed->sequence + 1 != ctx.frame->sequence)
+			++outOfOrder;
+		std::uint8_t *p = ctx.delayed->image.row(0, ctx.delayed->image.height - 1);
+		p[0] = 255, p[1] = 0, p[2] = 255;
+		++edited;
+	}
+	int calls = 0, edited = 0, outOfOrder = 0;
+};
+
+} // namespace
+
+TEST(FrameLoop, ADelayingStageEditsThePreviousFrameAndNothingIsLost)
+{
+	Rig rig(smallCamera(false, 50));
+	auto stage = std::make_unique<DelayingStage>();
+	DelayingStage *delaying = stage.get();
+	ASSERT_TRUE(rig.pipeline.addStage(std::move(stage)).isOk());
+	EXPECT_EQ(rig.pipeline.outputDelay(), 1);
+	FrameLoop loop(rig.camera, rig.pipeline, rig.sink, rig.clock);
+	ASSERT_TRUE(loop.configure({}).isOk());
+	ASSERT_TRUE(loop.run().isOk());
+	ASSERT_EQ(rig.sink.frames().size(), 50u) << "the frame held back at the end goes out too";
+	for (std::size_t i = 0; i < 50; ++i)
+		ASSERT_EQ(rig.sink.frames()[i].stamp, i) << "order is kept";
+	EXPECT_EQ(delaying->calls, 50);
+	EXPECT_EQ(delaying->edited, 49) << "every frame but the last was edited as the delayed one";
+	EXPECT_EQ(delaying->outOfOrder, 0);
+	// The last frame went out as captured, the others with the mark.
+	OwnedImage expected(PixelFormat::Bgr888, 64, 32);
+	FakeCamera::drawPattern(expected.view(), 49);
+	EXPECT_EQ(rig.sink.frames()[49].checksum, RecordingSink::checksum(expected.view()));
+	FakeCamera::drawPattern(expected.view(), 48);
+	EXPECT_NE(rig.sink.frames()[48].checksum, RecordingSink::checksum(expected.view()));
+}
+
+TEST(FrameLoop, SideBySideWritesTheCapturedFrameLeftAndTheEditedOneRight)
+{
+	SteadyClock clock;
+	FakeCamera camera(smallCamera(false, 5), &clock);
+	ASSERT_TRUE(camera.open().isOk());
+	RecordingSink sink;
+	ASSERT_TRUE(sink.open({ 128, 32, 100 }).isOk());
+	Pipeline pipeline;
+	ASSERT_TRUE(pipeline.addStage(std::make_unique<DelayingStage>()).isOk());
+	FrameLoop loop(camera, pipeline, sink, clock);
+	FrameLoopSettings settings;
+	settings.sideBySide = true;
+	ASSERT_TRUE(loop.configure(settings).isOk());
+	ASSERT_TRUE(loop.run().isOk());
+	ASSERT_EQ(sink.frames().size(), 5u);
+	// Rebuild frame 2 as the sink must have seen it: pattern 2 on the left; on the right pattern 2 with the mark.
+	OwnedImage both(PixelFormat::Bgr888, 128, 32), half(PixelFormat::Bgr888, 64, 32);
+	FakeCamera::drawPattern(half.view(), 2);
+	ImageView left = both.view(), right = both.view();
+	left.width = right.width = 64;
+	right.planes[0] += 3 * 64;
+	copyImage(half.view(), left);
+	copyImage(half.view(), right);
+	std::uint8_t *p = right.row(0, 31);
+	p[0] = 255, p[1] = 0, p[2] = 255;
+	EXPECT_EQ(sink.frames()[2].checksum, RecordingSink::checksum(both.view()));
 }

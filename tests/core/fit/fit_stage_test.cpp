@@ -152,7 +152,8 @@ TEST_F(FitStageTest, CalibratesEstimatesTheAppearanceThenAllocatesNothing)
 	settings.width = kW, settings.height = kH, settings.fps = 30.0;
 	ASSERT_TRUE(stage.configure(settings));
 	OwnedImage image(PixelFormat::Bgr888, kW, kH);
-	Frame frame { image.view(), 0, 0 };
+	Frame frame;
+	frame.image = image.view();
 	FrameContext ctx;
 	ctx.frame = &frame;
 	const auto frames = synth.performance(120, ps);

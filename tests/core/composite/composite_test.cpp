@@ -1,0 +1,337 @@
+// The composite stage's geometry (mouth loop, region) and its fail-safe: what goes out when the face
+// is there, fades, vanishes, comes back, is late or passed through.
+#include "core/composite/composite_stage.hpp"
+#include "core/composite/face_layers.hpp"
+#include "core/nn/model_file.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <map>
+#include <set>
+#include <vector>
+
+namespace moodcam::composite {
+namespace {
+
+const std::string kFaceModel = std::string(MOODCAM_MODEL_DIR) + "/face_model.mcm";
+constexpr int kW = 640, kH = 480;
+
+std::unique_ptr<fit::FaceModel> loadModel()
+{
+	if (!std::filesystem::exists(kFaceModel))
+		return nullptr;
+	auto file = nn::ModelFile::readFile(kFaceModel);
+	auto model = file ? fit::FaceModel::load(*file) : Result<fit::FaceModel>(file.status());
+	return model ? std::make_unique<fit::FaceModel>(std::move(*model)) : nullptr;
+}
+
+#define REQUIRE_MODEL(model)                                                                                                               \
+	if (!(model))                                                                                                                      \
+	GTEST_SKIP() << "no face model at " << kFaceModel << " (build the native models first)"
+
+// A face 50 cm in front of the camera, looking at it.
+transform::TransformResult frontalFace()
+{
+	transform::TransformResult t;
+	t.valid = true;
+	t.delayFrames = 1;
+	t.rotation = Eigen::Vector3f(1.0f, -1.0f, -1.0f).asDiagonal(); // model (+y up, +z out) → camera
+	t.translation = Eigen::Vector3f(0.0f, 0.0f, 60.0f);
+	t.focalPx = 700.0f;
+	return t;
+}
+
+fit::Appearance flatAppearance()
+{
+	fit::Appearance a;
+	a.textureSize = 4;
+	a.albedo.assign(3 * 16, 0.6f);
+	a.lighting(0, 0) = a.lighting(0, 1) = a.lighting(0, 2) = 3.5449077f; // √(4π): shading 1
+	a.lighting(2, 0) = a.lighting(2, 1) = a.lighting(2, 2) = -0.8f; // light from the camera
+	a.valid = true;
+	return a;
+}
+
+TEST(MouthLoop, IsAClosedBoundaryLoopAroundTheLips)
+{
+	const auto model = loadModel();
+	REQUIRE_MODEL(model);
+	auto loop = findMouthLoop(*model);
+	ASSERT_TRUE(loop) << loop.status().message();
+	const std::vector<int> &l = loop.value();
+	ASSERT_GE(l.size(), 20u);
+	EXPECT_EQ(std::set<int>(l.begin(), l.end()).size(), l.size()) << "no vertex twice";
+	// Consecutive vertices (and last → first) share an edge that only one triangle uses.
+	std::map<std::pair<int, int>, int> uses;
+	for (const render::Triangle &t : model->triangles)
+		for (int k = 0; k < 3; ++k)
+			++uses[{ std::min(t[k], t[(k + 1) % 3]), std::max(t[k], t[(k + 1) % 3]) }];
+	for (std::size_t k = 0; k < l.size(); ++k) {
+		const int a = l[k], b = l[(k + 1) % l.size()];
+		EXPECT_EQ(uses[std::make_pair(std::min(a, b), std::max(a, b))], 1) << "edge " << a << "-" << b;
+	}
+	// It surrounds the inner lip landmarks: their mean is within the loop's extent.
+	Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e9f), hi = -lo, lips = Eigen::Vector3f::Zero();
+	for (int v : l)
+		lo = lo.cwiseMin(model->neutral[v]), hi = hi.cwiseMax(model->neutral[v]);
+	for (int i = 60; i <= 67; ++i)
+		lips += model->neutral[model->landmarkVertices[i]] / 8.0f;
+	EXPECT_GT(lips.x(), lo.x());
+	EXPECT_LT(lips.x(), hi.x());
+	EXPECT_GT(lips.y(), lo.y() - 0.5f);
+	EXPECT_LT(lips.y(), hi.y() + 0.5f);
+}
+
+TEST(AlignedRegion, GrowsAlignsAndStaysInsideTheFrame)
+{
+	const PixelRect r = alignedRegion(100.2f, 50.0f, 200.7f, 180.0f, 8, 16, kW, kH);
+	EXPECT_EQ(r.width % 16, 0);
+	EXPECT_EQ(r.height % 16, 0);
+	EXPECT_LE(r.x, 92);
+	EXPECT_GE(r.x + r.width, 210);
+	EXPECT_LE(r.y, 42);
+	EXPECT_GE(r.y + r.height, 189);
+	// At the frame's edge the region is moved inside, not cut.
+	const PixelRect e = alignedRegion(-30.0f, 400.0f, 60.0f, 470.0f, 8, 16, kW, kH);
+	EXPECT_EQ(e.x, 0);
+	EXPECT_LE(e.y + e.height, kH);
+	EXPECT_GE(e.width, 68);
+	EXPECT_EQ(e.width % 16, 0);
+	EXPECT_EQ(e.height % 16, 0);
+	// Larger than the frame: the whole (aligned) frame.
+	const PixelRect big = alignedRegion(-1000.0f, -1000.0f, 2000.0f, 2000.0f, 8, 16, kW, kH);
+	EXPECT_EQ(big.x, 0);
+	EXPECT_EQ(big.width, kW);
+	EXPECT_EQ(big.height, kH);
+	EXPECT_TRUE(alignedRegion(-100.0f, -100.0f, -50.0f, -50.0f, 8, 16, kW, kH).empty()) << "entirely outside";
+	EXPECT_TRUE(alignedRegion(5.0f, 5.0f, 1.0f, 1.0f, 8, 16, kW, kH).empty()) << "an empty box";
+}
+
+TEST(FaceLayerBuilder, PosesBothMeshesAndFramesTheFace)
+{
+	const auto model = loadModel();
+	REQUIRE_MODEL(model);
+	FaceLayerBuilder builder;
+	ASSERT_TRUE(builder.configure(*model, { kW, kH, 5 }).isOk());
+	transform::TransformResult t = frontalFace();
+	const int jaw = model->expressionIndex("jawOpen");
+	ASSERT_GE(jaw, 0);
+	t.expression(jaw) = 0.8f;
+	const fit::Appearance appearance = flatAppearance();
+	FaceLayers layers;
+	ASSERT_TRUE(builder.build(fit::IdentityVector::Zero(), t, appearance, 1, 0.5f, layers));
+	EXPECT_EQ(layers.targetPositions.size(), static_cast<std::size_t>(model->vertexCount));
+	EXPECT_EQ(layers.fade, 0.5f);
+	EXPECT_EQ(layers.region.width % 16, 0);
+	EXPECT_GT(layers.region.width, 100);
+	EXPECT_LT(layers.region.width, kW);
+	// The chin moves down (camera +y) with the open jaw on the target only.
+	const int chin = model->landmarkVertices[8];
+	EXPECT_GT(layers.targetPositions[chin].y() - layers.sourcePositions[chin].y(), 0.5f);
+	// Behind the camera: nothing to draw.
+	t.translation.z() = -60.0f;
+	EXPECT_FALSE(builder.build(fit::IdentityVector::Zero(), t, appearance, 1, 1.0f, layers));
+}
+
+// Records what the stage asks of it.
+class RecordingCompositor final : public Compositor
+{
+public:
+	const char *name() const noexcept override { return "recording"; }
+	Status configure(const CompositorSettings &settings) override
+	{
+		settings_ = settings;
+		return Status::ok();
+	}
+	bool compose(const FaceLayers &layers, ImageView frame) noexcept override
+	{
+		fades.push_back(layers.fade);
+		generations.push_back(layers.appearanceGeneration);
+		if (refuse)
+			return false; // and leaves the frame as it was
+		frame.row(0, 0)[0] = 1; // mark the frame it was given
+		return true;
+	}
+	const char *lastError() const noexcept override { return refuse ? "refused" : ""; }
+
+	std::vector<float> fades;
+	std::vector<unsigned> generations;
+	bool refuse = false;
+
+private:
+	CompositorSettings settings_;
+};
+
+// Drives the stage frame by frame as the pipeline would, with the face there or not.
+struct StageRig {
+	explicit StageRig(const fit::FaceModel &model, CompositeStageSettings s = {})
+	{
+		auto c = std::make_unique<RecordingCompositor>();
+		compositor = c.get();
+		s.passthrough = &passthrough;
+		stage = std::make_unique<CompositeStage>(model, std::move(c), s);
+		PipelineSettings ps;
+		ps.width = kW;
+		ps.height = kH;
+		ps.fps = 30.0;
+		status = stage->configure(ps);
+		for (auto &b : buffers)
+			b.assign(static_cast<std::size_t>(kW) * kH * 3, 0);
+		for (int i = 0; i < 2; ++i)
+			frames[i].image = packedView(buffers[i].data(), PixelFormat::Bgr888, kW, kH);
+	}
+
+	// One pass: a frame with (face) or without a face; returns whether the delayed frame was changed.
+	bool step(bool face, float confidence = 0.9f, std::int64_t elapsedNs = 0)
+	{
+		Frame &current = frames[n % 2];
+		current.image.row(0, 0)[0] = 0;
+		FrameContext ctx;
+		ctx.frame = &current;
+		ctx.delayed = n > 0 ? &frames[(n + 1) % 2] : nullptr;
+		if (ctx.delayed)
+			ctx.delayed->image.row(0, 0)[0] = 0;
+		ctx.face.found = face;
+		ctx.face.confidence = face ? confidence : 0.0f;
+		ctx.identity = &identity;
+		ctx.appearance = &appearance;
+		ctx.elapsedNs = elapsedNs;
+		if (lastFace)
+			ctx.transform = frontalFace(); // v* of the previous frame, which had a face
+		lastFace = face;
+		stage->process(ctx);
+		++n;
+		const bool marked = ctx.delayed && ctx.delayed->image.row(0, 0)[0] == 1;
+		EXPECT_EQ(marked, ctx.effectApplied);
+		return ctx.effectApplied;
+	}
+
+	Status status;
+	std::unique_ptr<CompositeStage> stage;
+	RecordingCompositor *compositor = nullptr;
+	std::atomic<bool> passthrough { false };
+	fit::IdentityVector identity = fit::IdentityVector::Zero();
+	fit::Appearance appearance = flatAppearance();
+	std::vector<std::uint8_t> buffers[2];
+	Frame frames[2];
+	int n = 0;
+	bool lastFace = false;
+};
+
+TEST(CompositeStage, FadesInWhenAFaceAppearsCutsWhenItVanishesAndFadesInAgain)
+{
+	const auto model = loadModel();
+	REQUIRE_MODEL(model);
+	StageRig rig(*model);
+	ASSERT_TRUE(rig.status.isOk()) << rig.status.message();
+	EXPECT_FALSE(rig.step(true)) << "first frame: nothing delayed yet";
+	for (int i = 0; i < 20; ++i)
+		EXPECT_TRUE(rig.step(true));
+	// 300 ms at 30 fps: nine steps of 1/9 from 0 to 1, then steady at 1.
+	ASSERT_EQ(rig.compositor->fades.size(), 20u);
+	for (int i = 0; i < 20; ++i)
+		EXPECT_NEAR(rig.compositor->fades[i], std::min(1.0f, (i + 1) / 9.0f), 1e-5f) << "frame " << i;
+	// The face vanishes: its last frame still goes out composited, then the originals.
+	EXPECT_TRUE(rig.step(false));
+	for (int i = 0; i < 10; ++i)
+		EXPECT_FALSE(rig.step(false)) << "no face, no change";
+	// It comes back: fade in from zero again, not a pop.
+	rig.compositor->fades.clear();
+	EXPECT_FALSE(rig.step(true)) << "the frame before had no face";
+	for (int i = 0; i < 3; ++i)
+		EXPECT_TRUE(rig.step(true));
+	ASSERT_EQ(rig.compositor->fades.size(), 3u);
+	EXPECT_NEAR(rig.compositor->fades[0], 1.0f / 9.0f, 1e-5f);
+	EXPECT_NEAR(rig.compositor->fades[2], 3.0f / 9.0f, 1e-5f);
+}
+
+TEST(CompositeStage, PassthroughAndLowConfidenceFadeOutAndBackIn)
+{
+	const auto model = loadModel();
+	REQUIRE_MODEL(model);
+	StageRig rig(*model);
+	ASSERT_TRUE(rig.status.isOk());
+	for (int i = 0; i < 12; ++i)
+		rig.step(true);
+	EXPECT_FLOAT_EQ(rig.stage->fade(), 1.0f);
+	rig.passthrough = true;
+	int composited = 0;
+	for (int i = 0; i < 12; ++i)
+		composited += rig.step(true);
+	EXPECT_EQ(composited, 8) << "fading out over 9 frames: 8/9 .. 1/9, then the original";
+	EXPECT_FLOAT_EQ(rig.stage->fade(), 0.0f);
+	rig.passthrough = false;
+	for (int i = 0; i < 12; ++i)
+		rig.step(true);
+	EXPECT_FLOAT_EQ(rig.stage->fade(), 1.0f);
+	// A face the tracker doubts fades out too (the delayed frame's confidence counts).
+	rig.step(true, 0.2f);
+	rig.step(true, 0.2f);
+	EXPECT_NEAR(rig.stage->fade(), 8.0f / 9.0f, 1e-5f);
+}
+
+TEST(CompositeStage, ALateFrameGoesOutUnchangedAndARefusalIsCounted)
+{
+	const auto model = loadModel();
+	REQUIRE_MODEL(model);
+	CompositeStageSettings s;
+	s.skipAfterMs = 18.0;
+	StageRig rig(*model, s);
+	ASSERT_TRUE(rig.status.isOk());
+	for (int i = 0; i < 5; ++i)
+		EXPECT_EQ(rig.step(true), i > 0);
+	EXPECT_FALSE(rig.step(true, 0.9f, 19'000'000)) << "19 ms spent before compositing";
+	EXPECT_TRUE(rig.step(true, 0.9f, 17'000'000));
+	rig.compositor->refuse = true;
+	EXPECT_FALSE(rig.step(true));
+	StageCounter c[4];
+	ASSERT_EQ(rig.stage->counters(c, 4), 4);
+	std::map<std::string, std::int64_t> counts;
+	for (const StageCounter &k : c)
+		counts[k.name] = k.value;
+	EXPECT_EQ(counts["late"], 1);
+	EXPECT_EQ(counts["failed"], 1);
+	EXPECT_EQ(counts["composited"], 5);
+	EXPECT_EQ(counts["original"], 2) << "late and refused; the first frame has no delayed one and is not counted";
+}
+
+TEST(CompositeStage, ANewAppearanceIsANewGeneration)
+{
+	const auto model = loadModel();
+	REQUIRE_MODEL(model);
+	StageRig rig(*model);
+	ASSERT_TRUE(rig.status.isOk());
+	rig.step(true);
+	rig.step(true);
+	fit::Appearance other = flatAppearance();
+	FrameContext ctx;
+	ctx.frame = &rig.frames[0];
+	ctx.delayed = &rig.frames[1];
+	ctx.face.found = true;
+	ctx.face.confidence = 0.9f;
+	ctx.identity = &rig.identity;
+	ctx.appearance = &other;
+	ctx.transform = frontalFace();
+	rig.stage->process(ctx);
+	ASSERT_EQ(rig.compositor->generations.size(), 2u);
+	EXPECT_NE(rig.compositor->generations[0], rig.compositor->generations[1]);
+}
+
+TEST(CompositeStage, RefusesBadSettings)
+{
+	const auto model = loadModel();
+	REQUIRE_MODEL(model);
+	CompositeStageSettings s;
+	s.minConfidence = 2.0f;
+	StageRig rig(*model, s);
+	EXPECT_FALSE(rig.status.isOk());
+	EXPECT_NE(rig.status.message().find("confidence"), std::string::npos) << rig.status.message();
+	CompositeStageSettings levels;
+	levels.levels = 0;
+	StageRig rig2(*model, levels);
+	EXPECT_FALSE(rig2.status.isOk());
+}
+
+} // namespace
+} // namespace moodcam::composite

@@ -1,0 +1,192 @@
+// The CPU reference compositor: the Laplacian blend reconstructs what it should, the face layer
+// reproduces the frame when nothing changes, and nothing outside the region is touched.
+#include "core/composite/face_layers.hpp"
+#include "core/nn/model_file.hpp"
+#include "core/render/spherical_harmonics.hpp"
+#include "platform/vision/cpu_compositor.hpp"
+#include "platform/vision/laplacian_blend.hpp"
+
+#include <opencv2/core.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+namespace moodcam::composite {
+namespace {
+
+const std::string kFaceModel = std::string(MOODCAM_MODEL_DIR) + "/face_model.mcm";
+constexpr int kW = 640, kH = 480;
+
+TEST(LaplacianBlend, AFullMaskGivesTheDifferenceBackAndAnEmptyOneNothing)
+{
+	cv::RNG rng(3);
+	cv::Mat layers(96, 128, CV_32FC4);
+	rng.fill(layers, cv::RNG::UNIFORM, -0.5, 0.5);
+	LaplacianBlender blender;
+	blender.configure(128, 96, 5);
+	for (float mask : { 1.0f, 0.0f }) {
+		for (int y = 0; y < layers.rows; ++y)
+			for (int x = 0; x < layers.cols; ++x)
+				layers.at<cv::Vec4f>(y, x)[3] = mask;
+		cv::Mat result(96, 128, CV_32FC3);
+		blender.blend(layers, result);
+		float worst = 0.0f;
+		for (int y = 0; y < layers.rows; ++y)
+			for (int x = 0; x < layers.cols; ++x)
+				for (int c = 0; c < 3; ++c)
+					worst = std::max(worst,
+							 std::abs(result.at<cv::Vec3f>(y, x)[c] - mask * layers.at<cv::Vec4f>(y, x)[c]));
+		EXPECT_LT(worst, 1e-5) << "mask " << mask;
+	}
+}
+
+TEST(LaplacianBlend, AHardMaskEdgeBecomesAGradualOne)
+{
+	// D = 1 everywhere, M = 1 on the left half: the result goes from 1 to 0 over several pixels.
+	cv::Mat layers(64, 128, CV_32FC4, cv::Scalar(1.0f, 1.0f, 1.0f, 0.0f));
+	for (int y = 0; y < 64; ++y)
+		for (int x = 0; x < 64; ++x)
+			layers.at<cv::Vec4f>(y, x)[3] = 1.0f;
+	LaplacianBlender blender;
+	blender.configure(128, 64, 5);
+	cv::Mat result(64, 128, CV_32FC3);
+	blender.blend(layers, result);
+	const auto at = [&](int x) { return result.at<cv::Vec3f>(32, x)[0]; };
+	EXPECT_NEAR(at(8), 1.0f, 0.02f);
+	EXPECT_NEAR(at(120), 0.0f, 0.02f);
+	EXPECT_GT(at(60), at(68));
+	EXPECT_GT(at(66), 0.05f) << "the blend reaches past the mask's edge";
+	for (int x = 1; x < 128; ++x)
+		EXPECT_LE(at(x), at(x - 1) + 1e-4f) << "monotone across the edge, x " << x;
+}
+
+struct Scene {
+	std::unique_ptr<fit::FaceModel> model;
+	FaceLayerBuilder builder;
+	fit::Appearance appearance;
+	transform::TransformResult transform;
+	cv::Mat frame;
+};
+
+bool makeScene(Scene &s)
+{
+	if (!std::filesystem::exists(kFaceModel))
+		return false;
+	auto file = nn::ModelFile::readFile(kFaceModel);
+	auto model = file ? fit::FaceModel::load(*file) : Result<fit::FaceModel>(file.status());
+	if (!model)
+		return false;
+	s.model = std::make_unique<fit::FaceModel>(std::move(*model));
+	EXPECT_TRUE(s.builder.configure(*s.model, { kW, kH, 5 }).isOk());
+	s.appearance.textureSize = 8;
+	s.appearance.albedo.assign(3 * 64, 0.0f);
+	for (std::size_t i = 0; i < s.appearance.albedo.size(); ++i)
+		s.appearance.albedo[i] = 0.5f + 0.02f * static_cast<float>(i % 7);
+	s.appearance.lighting.row(0).setConstant(std::sqrt(4.0f * 3.14159265f));
+	s.appearance.lighting.row(2).setConstant(-0.9f);
+	s.appearance.lighting(1, 0) = 0.3f;
+	s.appearance.valid = true;
+	s.transform.valid = true;
+	s.transform.delayFrames = 1;
+	s.transform.rotation = Eigen::Vector3f(1.0f, -1.0f, -1.0f).asDiagonal();
+	s.transform.translation = Eigen::Vector3f(1.0f, 2.0f, 55.0f);
+	s.transform.focalPx = 650.0f;
+	// A frame with detail everywhere: smooth colour gradients plus a fine pattern.
+	s.frame.create(kH, kW, CV_8UC3);
+	for (int y = 0; y < kH; ++y)
+		for (int x = 0; x < kW; ++x)
+			s.frame.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uchar>(60 + 100 * x / kW + 20 * std::sin(0.3 * y)),
+								static_cast<uchar>(80 + 90 * y / kH + 20 * std::cos(0.23 * x)),
+								static_cast<uchar>(120 + 40 * std::sin(0.05 * (x + y))));
+	return true;
+}
+
+ImageView viewOf(cv::Mat &m)
+{
+	ImageView v;
+	v.planes[0] = m.data;
+	v.strides[0] = m.step[0];
+	v.width = m.cols;
+	v.height = m.rows;
+	v.format = PixelFormat::Bgr888;
+	return v;
+}
+
+double maxAbsDiff(const cv::Mat &a, const cv::Mat &b) { return cv::norm(a, b, cv::NORM_INF); }
+
+TEST(CpuCompositor, TheSameExpressionGivesTheFrameBack)
+{
+	Scene s;
+	if (!makeScene(s))
+		GTEST_SKIP() << "no face model at " << kFaceModel;
+	const int smile = s.model->expressionIndex("mouthSmile_L");
+	s.transform.source(smile) = 0.4f;
+	s.transform.expression = s.transform.source;
+	FaceLayers layers;
+	ASSERT_TRUE(s.builder.build(fit::IdentityVector::Zero(), s.transform, s.appearance, 1, 1.0f, layers));
+	auto compositor = makeCpuCompositor();
+	ASSERT_TRUE(compositor->configure({ kW, kH, 5 }).isOk());
+	cv::Mat out = s.frame.clone();
+	ASSERT_TRUE(compositor->compose(layers, viewOf(out))) << compositor->lastError();
+	EXPECT_LE(maxAbsDiff(out, s.frame), 2.0) << "v* = v: the face layer is the frame itself";
+}
+
+TEST(CpuCompositor, ANewExpressionChangesTheFaceAndNothingOutsideTheRegion)
+{
+	Scene s;
+	if (!makeScene(s))
+		GTEST_SKIP() << "no face model at " << kFaceModel;
+	s.transform.expression(s.model->expressionIndex("mouthSmile_L")) = 1.0f;
+	s.transform.expression(s.model->expressionIndex("mouthSmile_R")) = 1.0f;
+	s.transform.expression(s.model->expressionIndex("jawOpen")) = 0.4f;
+	FaceLayers layers;
+	ASSERT_TRUE(s.builder.build(fit::IdentityVector::Zero(), s.transform, s.appearance, 1, 1.0f, layers));
+	auto compositor = makeCpuCompositor();
+	ASSERT_TRUE(compositor->configure({ kW, kH, 5 }).isOk());
+	cv::Mat out = s.frame.clone();
+	ASSERT_TRUE(compositor->compose(layers, viewOf(out))) << compositor->lastError();
+	const PixelRect &r = layers.region;
+	const cv::Rect roi(r.x, r.y, r.width, r.height);
+	cv::Mat diff;
+	cv::absdiff(out, s.frame, diff);
+	cv::Mat outside = diff.clone();
+	outside(roi).setTo(cv::Scalar::all(0));
+	const double outsideMax = cv::norm(outside, cv::NORM_INF);
+	EXPECT_EQ(outsideMax, 0.0) << "outside the region the frame is untouched";
+	EXPECT_GT(cv::mean(diff(roi))[0] + cv::mean(diff(roi))[1], 0.5) << "the smile changed the face";
+	// A fade of 0 sends the frame out as it came.
+	layers.fade = 0.0f;
+	cv::Mat faded = s.frame.clone();
+	ASSERT_TRUE(compositor->compose(layers, viewOf(faded)));
+	EXPECT_EQ(maxAbsDiff(faded, s.frame), 0.0);
+	// Half a fade lands about half way.
+	layers.fade = 0.5f;
+	cv::Mat half = s.frame.clone();
+	ASSERT_TRUE(compositor->compose(layers, viewOf(half)));
+	cv::Mat halfDiff;
+	cv::absdiff(half, s.frame, halfDiff);
+	EXPECT_NEAR(cv::sum(halfDiff)[0] / std::max(1.0, cv::sum(diff)[0]), 0.5, 0.1);
+}
+
+TEST(CpuCompositor, RefusesAFrameOfTheWrongSizeAndARegionOutsideIt)
+{
+	Scene s;
+	if (!makeScene(s))
+		GTEST_SKIP() << "no face model at " << kFaceModel;
+	FaceLayers layers;
+	ASSERT_TRUE(s.builder.build(fit::IdentityVector::Zero(), s.transform, s.appearance, 1, 1.0f, layers));
+	auto compositor = makeCpuCompositor();
+	ASSERT_TRUE(compositor->configure({ kW, kH, 5 }).isOk());
+	cv::Mat small(240, 320, CV_8UC3, cv::Scalar(1, 2, 3));
+	EXPECT_FALSE(compositor->compose(layers, viewOf(small)));
+	EXPECT_NE(std::string(compositor->lastError()).find("size"), std::string::npos);
+	layers.region.x = kW - 8;
+	cv::Mat out = s.frame.clone();
+	EXPECT_FALSE(compositor->compose(layers, viewOf(out)));
+	EXPECT_EQ(maxAbsDiff(out, s.frame), 0.0);
+}
+
+} // namespace
+} // namespace moodcam::composite
