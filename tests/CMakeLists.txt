@@ -265,6 +265,29 @@ moodcam_test(frame_loop_alloc_test
   LIBS moodcam_alloc_counter moodcam_firmware
   LABEL qemu)
 
+# The transform end to end on the demo clip (firmware binary + landmark stage on its output).
+moodcam_test(composite_acceptance_test
+  SOURCES firmware/composite_acceptance_test.cpp
+  LIBS moodcam_firmware moodcam_test_support ${OpenCV_LIBS}
+  LABEL host
+  TIMEOUT 600)
+target_include_directories(composite_acceptance_test PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(composite_acceptance_test PRIVATE MOODCAM_DEMO_CLIP="${MOODCAM_DEMO_CLIP}")
+add_dependencies(composite_acceptance_test moodcam)
+if(TARGET moodcam-demo-input)
+  add_dependencies(composite_acceptance_test moodcam-demo-input)
+endif()
+
+if(TARGET moodcam-demo-clip)
+  moodcam_test(demo_clip_test
+    SOURCES tools/demo_clip_test.cpp
+    LIBS moodcam_test_support ${OpenCV_LIBS} opencv_video
+    LABEL host
+    TIMEOUT 300)
+  target_include_directories(demo_clip_test PRIVATE ${OpenCV_INCLUDE_DIRS})
+  add_dependencies(demo_clip_test moodcam-demo-clip)
+endif()
+
 moodcam_test(moodcam_cli_test
   SOURCES firmware/moodcam_cli_test.cpp
   LIBS moodcam_test_support ${OpenCV_LIBS}

@@ -8,6 +8,12 @@ else()
   set(MOODCAM_MODEL_DIR "${CMAKE_BINARY_DIR}/models" CACHE PATH "Folder of converted models")
 endif()
 set(MOODCAM_ASSET_DIR "${PROJECT_SOURCE_DIR}/build/assets" CACHE PATH "Folder of fetched assets (tools/setup.sh)")
+# The talking demo clip is made from the models, next to them (a cross build uses the native one's).
+get_filename_component(MOODCAM_DEMO_DIR "${MOODCAM_MODEL_DIR}/../demo" ABSOLUTE)
+set(MOODCAM_DEMO_DIR ${MOODCAM_DEMO_DIR} PARENT_SCOPE)
+set(MOODCAM_DEMO_CLIP "${MOODCAM_DEMO_DIR}/astronaut-talking.mp4")
+set(MOODCAM_DEMO_TRUTH "${MOODCAM_DEMO_DIR}/astronaut-talking.csv")
+set(MOODCAM_DEMO_CLIP ${MOODCAM_DEMO_CLIP} PARENT_SCOPE)
 set(MOODCAM_FACE_API_DIR "${MOODCAM_ASSET_DIR}/face-api")
 set(MOODCAM_CALIBRATION_PHOTOS
   ${MOODCAM_ASSET_DIR}/astronaut.png
@@ -105,13 +111,29 @@ if(NOT CMAKE_CROSSCOMPILING)
     VERBATIM)
   add_custom_target(moodcam-models ALL DEPENDS ${MOODCAM_MODEL_DIR}/landmarks.mcm ${MOODCAM_MODEL_DIR}/face_model.mcm
                                                ${MOODCAM_MODEL_DIR}/expression_maps.mcm)
+
+  # moodcam-demo-clip: the demo photo made to talk (the compositor re-renders a speech sequence), with a truth CSV.
+  add_executable(moodcam-demo-clip synth/moodcam_demo_clip.cpp)
+  target_link_libraries(moodcam-demo-clip PRIVATE moodcam_train moodcam_platform_vision moodcam_core ${OpenCV_LIBS})
+  target_include_directories(moodcam-demo-clip PRIVATE ${OpenCV_INCLUDE_DIRS})
+
+  # The demo input: the astronaut photo talking (fit, scripted speech, re-rendered), with its truth.
+  add_custom_command(
+    OUTPUT ${MOODCAM_DEMO_CLIP} ${MOODCAM_DEMO_TRUTH}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_DEMO_DIR}
+    COMMAND moodcam-demo-clip --photo ${MOODCAM_ASSET_DIR}/astronaut.png --model-dir ${MOODCAM_MODEL_DIR}
+      --detector ${MOODCAM_DETECTOR} --out ${MOODCAM_DEMO_CLIP} --truth ${MOODCAM_DEMO_TRUTH} --frames 150 --seed 1
+    DEPENDS moodcam-demo-clip ${MOODCAM_ASSET_DIR}/astronaut.png ${MOODCAM_MODEL_DIR}/landmarks.mcm ${MOODCAM_MODEL_DIR}/face_model.mcm
+    COMMENT "Making the talking demo clip"
+    VERBATIM)
+  add_custom_target(moodcam-demo-input ALL DEPENDS ${MOODCAM_DEMO_CLIP})
 endif()
 
 if(MOODCAM_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_executable(moodcam-bench bench/moodcam_bench.cpp bench/convert_bench.cpp bench/io_bench.cpp bench/landmark_bench.cpp bench/fit_bench.cpp
-                 bench/transform_bench.cpp)
+                 bench/transform_bench.cpp bench/composite_bench.cpp)
   target_link_libraries(moodcam-bench PRIVATE moodcam_firmware moodcam_platform_vision moodcam_opencv_baseline moodcam_synthetic_face moodcam_train
-                        benchmark::benchmark)
+                        opencv_stitching benchmark::benchmark)
   target_compile_definitions(moodcam-bench PRIVATE MOODCAM_MODEL_DIR="${MOODCAM_MODEL_DIR}" MOODCAM_ASSET_DIR="${MOODCAM_ASSET_DIR}")
 endif()

@@ -1,0 +1,157 @@
+// The whole transform end to end on the demo clip: the firmware writes input and output side by
+// side, and the landmark stage, run on both halves, says the lips stayed where the user's were and
+// nothing outside the face changed.
+#include "core/base/image.hpp"
+#include "firmware/face_models.hpp"
+#include "tests/support/run_process.hpp"
+#include "tests/support/temp_dir.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+using namespace moodcam;
+using namespace moodcam::test;
+
+namespace {
+
+const std::string kDemo = MOODCAM_DEMO_CLIP;
+constexpr int kFrames = 120;
+
+ImageView viewOf(cv::Mat &m)
+{
+	ImageView v;
+	v.planes[0] = m.data;
+	v.strides[0] = m.step[0];
+	v.width = m.cols;
+	v.height = m.rows;
+	return v;
+}
+
+std::unique_ptr<Stage> landmarkStage(int width, int height)
+{
+	ModelsConfig models;
+	models.landmarks = MOODCAM_MODEL_DIR "/landmarks.mcm";
+	auto stage = makeFaceStage(models);
+	if (!stage)
+		return nullptr;
+	PipelineSettings ps;
+	ps.width = width;
+	ps.height = height;
+	if (!stage.value()->configure(ps))
+		return nullptr;
+	return std::move(stage.value());
+}
+
+// PSNR of b against a over the pixels outside box (8-bit BGR).
+double psnrOutside(const cv::Mat &a, const cv::Mat &b, const FaceBox &box)
+{
+	double sum = 0.0;
+	std::size_t n = 0;
+	for (int y = 0; y < a.rows; ++y)
+		for (int x = 0; x < a.cols; ++x) {
+			if (x >= box.x && x < box.x + box.w && y >= box.y && y < box.y + box.h)
+				continue;
+			const cv::Vec3b p = a.at<cv::Vec3b>(y, x), q = b.at<cv::Vec3b>(y, x);
+			for (int c = 0; c < 3; ++c)
+				sum += (p[c] - q[c]) * (p[c] - q[c]);
+			n += 3;
+		}
+	const double mse = sum / static_cast<double>(n);
+	return mse <= 0.0 ? 99.0 : 10.0 * std::log10(255.0 * 255.0 / mse);
+}
+
+} // namespace
+
+TEST(CompositeAcceptance, LipsStayOnTheUserAndOnlyTheFaceChanges)
+{
+	if (!std::filesystem::exists(kDemo) || !std::filesystem::exists(MOODCAM_MODEL_DIR "/expression_maps.mcm"))
+		GTEST_SKIP() << "needs the demo clip " << kDemo << " and the models (native build)";
+	// The demo's target (tools/demo.sh) is held to the 2 % bound; the others are measured and shown.
+	for (const char *expression : { "happy", "sad", "angry", "surprised" }) {
+		SCOPED_TRACE(expression);
+		const bool demoTarget = std::string(expression) == "happy";
+		TempDir dir;
+		const ProcessResult r =
+			runProcess({ binPath("moodcam"), "--config", MOODCAM_SOURCE_DIR "/config/moodcam.toml", "--model-dir",
+				     MOODCAM_MODEL_DIR, "--input", kDemo, "--frames", std::to_string(kFrames), "--expression", expression,
+				     "--side-by-side", "--output", dir / "%06d.png", "--stats" });
+		ASSERT_EQ(r.exitCode, 0) << r.err;
+		const auto composited = r.out.find("\"composited\":");
+		ASSERT_NE(composited, std::string::npos) << r.out;
+		const int count = std::atoi(r.out.c_str() + composited + 13);
+		EXPECT_GE(count, kFrames / 2) << r.out;
+
+		std::unique_ptr<Stage> onInput, onOutput;
+		double lipSum = 0.0, lipWorst = 0.0, psnrWorst = 99.0, psnrLandmarkBoxWorst = 99.0, changedFrames = 0;
+		double perLandmark[20] = {};
+		double noseSum = 0.0, dySum = 0.0;
+		int measured = 0;
+		for (int i = 0; i < kFrames; ++i) {
+			char name[32];
+			std::snprintf(name, sizeof name, "%06d.png", i);
+			cv::Mat both = cv::imread(dir / name, cv::IMREAD_COLOR);
+			ASSERT_FALSE(both.empty()) << name;
+			ASSERT_EQ(both.cols % 2, 0);
+			const int w = both.cols / 2;
+			cv::Mat in = both(cv::Rect(0, 0, w, both.rows)).clone(), out = both(cv::Rect(w, 0, w, both.rows)).clone();
+			if (!onInput) {
+				onInput = landmarkStage(w, both.rows);
+				onOutput = landmarkStage(w, both.rows);
+				ASSERT_TRUE(onInput && onOutput);
+			}
+			Frame fi, fo;
+			fi.image = viewOf(in), fo.image = viewOf(out);
+			fi.sequence = fo.sequence = static_cast<std::uint64_t>(i);
+			FrameContext ci, co;
+			ci.frame = &fi, co.frame = &fo;
+			onInput->process(ci);
+			onOutput->process(co);
+			ASSERT_TRUE(ci.face.found) << "frame " << i;
+			ASSERT_TRUE(co.face.found) << "frame " << i << ": the output still shows a face";
+			changedFrames += cv::norm(in, out, cv::NORM_INF) > 0.0;
+			// The landmarks span brows to chin, two thirds of a face; the face box adds the forehead above.
+			const FaceBox &l = ci.face.box;
+			const FaceBox face { l.x, l.y - 0.5f * l.h, l.w, 1.5f * l.h };
+			psnrWorst = std::min(psnrWorst, psnrOutside(in, out, face));
+			psnrLandmarkBoxWorst = std::min(psnrLandmarkBoxWorst, psnrOutside(in, out, l));
+			const Point2f re = meanPoint(ci.face.landmarks, ibug::kRightEyeFirst, ibug::kRightEyeLast);
+			const Point2f le = meanPoint(ci.face.landmarks, ibug::kLeftEyeFirst, ibug::kLeftEyeLast);
+			const double iod = std::hypot(le.x - re.x, le.y - re.y);
+			double lips = 0.0;
+			for (int k = 48; k <= 67; ++k) {
+				const double d = std::hypot(ci.face.landmarks[k].x - co.face.landmarks[k].x,
+							    ci.face.landmarks[k].y - co.face.landmarks[k].y);
+				lips += d;
+				perLandmark[k - 48] += d / iod;
+			}
+			lips /= 20.0 * iod;
+			for (int k = 27; k <= 35; ++k)
+				noseSum += std::hypot(ci.face.landmarks[k].x - co.face.landmarks[k].x,
+						      ci.face.landmarks[k].y - co.face.landmarks[k].y) /
+					   (9 * iod);
+			for (int k = 48; k <= 67; ++k)
+				dySum += (co.face.landmarks[k].y - ci.face.landmarks[k].y) / (20 * iod);
+			lipSum += lips;
+			lipWorst = std::max(lipWorst, lips);
+			++measured;
+		}
+		const double lipMean = lipSum / measured;
+		std::printf("%s: nose %.2f %%, lips dy %.2f %%\n", expression, 100.0 * noseSum / measured, 100.0 * dySum / measured);
+		std::printf("%s: per lip landmark 48..67, %% of the IOD:", expression);
+		for (double d : perLandmark)
+			std::printf(" %.1f", 100.0 * d / measured);
+		std::printf("\n");
+		std::printf("%s: %g frames changed; lips: mean %.2f %% of the IOD, worst frame %.2f %%; PSNR outside the face box: worst "
+			    "frame %.1f dB (outside the landmarks' box: %.1f dB)\n",
+			    expression, changedFrames, 100.0 * lipMean, 100.0 * lipWorst, psnrWorst, psnrLandmarkBoxWorst);
+		EXPECT_GE(changedFrames, kFrames / 2);
+		if (demoTarget)
+			EXPECT_LE(lipMean, 0.02) << "lip landmarks on the output vs the input, mean over frames";
+		EXPECT_GE(psnrWorst, 40.0) << "outside the face box the output is the input";
+	}
+}
