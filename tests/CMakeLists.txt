@@ -295,7 +295,11 @@ moodcam_test(moodcam_cli_test
   TIMEOUT 300
   ENV "${MOODCAM_CHILD_ENV}")
 target_include_directories(moodcam_cli_test PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(moodcam_cli_test PRIVATE MOODCAM_DEMO_CLIP="${MOODCAM_DEMO_CLIP}")
 add_dependencies(moodcam_cli_test moodcam moodcam-health)
+if(TARGET moodcam-demo-input)
+  add_dependencies(moodcam_cli_test moodcam-demo-input)
+endif()
 
 # Shipped systemd units parse cleanly (host tool, not an emulated binary).
 if(NOT CMAKE_CROSSCOMPILING)

@@ -186,47 +186,8 @@ step_astronaut() {
     local src; src="$(find "$tmp" -path '*/skimage/data/astronaut.png' -print -quit)"
     [[ -n "$src" ]] || { rm -rf "$tmp"; die "skimage/data/astronaut.png not found in $deb"; }
     verify "$src" "$ASTRONAUT_SHA256"
-    cp "$src" "$png.tmp" && mv -f "$png.tmp" "$png"  # fresh mtime: the demo clip is rebuilt after this
+    cp "$src" "$png.tmp" && mv -f "$png.tmp" "$png"  # fresh mtime: the build remakes the demo clip from it
     rm -rf "$tmp"
-}
-
-# --- d. demo clip -----------------------------------------------------------------------------------
-# 1280x720, 30 FPS, 150 frames, framed like a video call: the photo's head and shoulders (400x300 at
-# 60,0) scaled to 960x720 in the centre over a blurred, stretched copy of the photo, swaying like a
-# head: rotation 2.5 deg (period 2.6 s), x +-15 px (3.0 s), y +-6 px (2.2 s).
-readonly DEMO_RECIPE="call-framing-2"
-step_demo() {
-    local png="$ASSETS_OUT/astronaut.png" mp4="$ASSETS_OUT/demo/astronaut.mp4" stamp="$ASSETS_OUT/demo/.recipe"
-    if [[ -f "$mp4" && "$mp4" -nt "$png" && "$(cat "$stamp" 2>/dev/null)" == "$DEMO_RECIPE" ]]; then
-        say "demo clip: present (build/assets/demo/astronaut.mp4)"
-        return
-    fi
-    did_work=1
-    mkdir -p "$(dirname "$mp4")"
-    local codec encoders
-    encoders="$(ffmpeg -hide_banner -encoders 2>/dev/null)"  # not piped into grep -q: SIGPIPE + pipefail
-    if [[ "$encoders" == *" libx264 "* ]]; then
-        codec=(-c:v libx264 -preset medium -crf 18 -pix_fmt yuv420p -g 30)
-    else
-        codec=(-c:v mpeg4 -q:v 2 -pix_fmt yuv420p -g 30)
-    fi
-    say "demo clip: encoding with ffmpeg (${codec[1]})"
-    local graph
-    graph="[0:v]split=2[bgsrc][fgsrc];"
-    graph+="[bgsrc]scale=1280:720,boxblur=luma_radius=40:luma_power=3[bg];"
-    graph+="[fgsrc]crop=400:300:60:0,scale=960:720,format=rgba,rotate=a='2.5*PI/180*sin(2*PI*t/2.6)':c=none:ow=iw:oh=ih[fg];"
-    graph+="[bg][fg]overlay=x='160+15*sin(2*PI*t/3.0)':y='6*sin(2*PI*t/2.2+1.0)',format=yuv420p[out]"
-    local tmp="$mp4.tmp.mp4"
-    ffmpeg -hide_banner -loglevel error -nostdin -y -loop 1 -framerate 30 -i "$png" \
-        -filter_complex "$graph" -map '[out]' -frames:v 150 -r 30 "${codec[@]}" -an \
-        -map_metadata -1 -fflags +bitexact -movflags +faststart "$tmp" ||
-        { rm -f "$tmp"; die "ffmpeg failed to make $mp4"; }
-    local probe
-    probe="$(ffprobe -v error -select_streams v:0 -show_entries stream=width,height,r_frame_rate,nb_frames \
-        -of csv=p=0 "$tmp")"
-    [[ "$probe" == "1280,720,30/1,150" ]] || { rm -f "$tmp"; die "demo clip has '$probe', expected '1280,720,30/1,150' (width,height,fps,frames)"; }
-    mv -f "$tmp" "$mp4"
-    echo "$DEMO_RECIPE" > "$stamp"
 }
 
 # --- e. arm64 sysroot -------------------------------------------------------------------------------
@@ -283,7 +244,6 @@ step_face_model() {
 step_apt
 step_faceapi
 step_astronaut
-step_demo
 if [[ "$want_aarch64" == 1 ]]; then step_sysroot; fi
 step_face_model
 

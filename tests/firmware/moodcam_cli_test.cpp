@@ -239,9 +239,9 @@ TEST(MoodcamCli, FlagsOverrideTheConfigFile)
 
 TEST(MoodcamCli, DemoClipPassesThroughWithEveryFrame)
 {
-	const std::string demo = MOODCAM_SOURCE_DIR "/build/assets/demo/astronaut.mp4";
+	const std::string demo = MOODCAM_DEMO_CLIP;
 	if (!std::filesystem::exists(demo))
-		GTEST_SKIP() << "no demo clip at " << demo << " (tools/setup.sh makes it)";
+		GTEST_SKIP() << "no demo clip at " << demo << " (the native build makes it)";
 	const char *wrapper = std::getenv("MOODCAM_EXEC_WRAPPER");
 	if (wrapper && *wrapper)
 		GTEST_SKIP() << "decoding 150 HD frames under the emulator takes too long; the native run covers it";
@@ -263,9 +263,9 @@ TEST(MoodcamCli, DemoClipPassesThroughWithEveryFrame)
 
 TEST(MoodcamCli, DemoClipTracksTheFaceInEveryFrame)
 {
-	const std::string demo = MOODCAM_SOURCE_DIR "/build/assets/demo/astronaut.mp4";
+	const std::string demo = MOODCAM_DEMO_CLIP;
 	if (!std::filesystem::exists(demo) || !std::filesystem::exists(MOODCAM_MODEL_DIR "/landmarks.mcm"))
-		GTEST_SKIP() << "needs the demo clip (tools/setup.sh) and the converted model (native build)";
+		GTEST_SKIP() << "needs the demo clip and the converted models (native build)";
 	const char *wrapper = std::getenv("MOODCAM_EXEC_WRAPPER");
 	if (wrapper && *wrapper)
 		GTEST_SKIP() << "decoding 150 HD frames under the emulator takes too long; the native run covers it";
@@ -278,6 +278,42 @@ TEST(MoodcamCli, DemoClipTracksTheFaceInEveryFrame)
 	EXPECT_NE(r.out.find("\"fits\":150,\"calibrations\":1,\"appearances\":1}"), std::string::npos) << r.out;
 	// Every fitted frame is mapped to the configured target; v* comes one frame late (Eq. 6, k = 1).
 	EXPECT_NE(r.out.find("\"transformed\":149,\"unmapped\":0}"), std::string::npos) << r.out;
+	// Composited from the frame the appearance is known on; never refused.
+	EXPECT_NE(r.out.find("\"composite\":"), std::string::npos) << r.out;
+	EXPECT_NE(r.out.find("\"late\":0,\"failed\":0}"), std::string::npos) << r.out;
+	EXPECT_EQ(r.out.find("\"composited\":0,"), std::string::npos) << r.out;
+}
+
+TEST(MoodcamCli, SideBySideShowsTheInputLeftAndTheTransformedFaceRight)
+{
+	const std::string demo = MOODCAM_DEMO_CLIP;
+	if (!std::filesystem::exists(demo) || !std::filesystem::exists(MOODCAM_MODEL_DIR "/expression_maps.mcm"))
+		GTEST_SKIP() << "needs the demo clip and the converted models (native build)";
+	const char *wrapper = std::getenv("MOODCAM_EXEC_WRAPPER");
+	if (wrapper && *wrapper)
+		GTEST_SKIP() << "decoding HD frames under the emulator takes too long; the native run covers it";
+	TempDir dir;
+	const ProcessResult r = runMoodcam({ "--input", demo, "--frames", "60", "--model-dir", MOODCAM_MODEL_DIR, "--expression", "sad",
+					     "--side-by-side", "--output", dir / "%06d.png", "--stats" });
+	ASSERT_EQ(r.exitCode, 0) << r.err;
+	EXPECT_NE(r.out.find("\"frames_out\":60,"), std::string::npos) << r.out;
+	cv::VideoCapture cap(demo, cv::CAP_FFMPEG);
+	ASSERT_TRUE(cap.isOpened());
+	cv::Mat input;
+	int changed = 0;
+	for (int i = 0; i < 60; ++i) {
+		ASSERT_TRUE(cap.read(input));
+		char name[32];
+		std::snprintf(name, sizeof name, "/%06d.png", i);
+		const cv::Mat both = cv::imread(dir.path() + name, cv::IMREAD_COLOR);
+		ASSERT_EQ(both.cols, 2 * input.cols) << name;
+		ASSERT_EQ(both.rows, input.rows);
+		const cv::Mat left = both(cv::Rect(0, 0, input.cols, input.rows)),
+			      right = both(cv::Rect(input.cols, 0, input.cols, input.rows));
+		ASSERT_EQ(cv::norm(left, input, cv::NORM_INF), 0.0) << "frame " << i << ": the left half is the input as captured";
+		changed += cv::norm(right, input, cv::NORM_INF) > 8.0;
+	}
+	EXPECT_GE(changed, 10) << "the face on the right is transformed once the person is calibrated";
 }
 
 TEST(MoodcamCli, BadExpressionMapsTurnOnlyTheTransformOff)
