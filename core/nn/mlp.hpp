@@ -64,7 +64,7 @@ float sigmoidFromTable(float x) noexcept;
 
 // Int8 weights, int16 activations, int32 accumulators, on one kernel path. The last layer's
 // logits come out in float (fullyConnectedS16) and pass through a 2049-entry sigmoid table with
-// linear interpolation over [−8, 8] (error < 1e-6), shared by every path, so all paths are
+// linear interpolation over [−8, 8] (error < 2e-6, as the test measures), shared by every path, so all paths are
 // bit-exact. Buffers are planned at load; run() allocates nothing.
 class MlpS8
 {

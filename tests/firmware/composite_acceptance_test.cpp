@@ -20,6 +20,11 @@ using namespace moodcam::test;
 namespace {
 
 const std::string kDemo = MOODCAM_DEMO_CLIP;
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
 constexpr int kFrames = 120;
 
 ImageView viewOf(cv::Mat &m)
@@ -69,6 +74,8 @@ double psnrOutside(const cv::Mat &a, const cv::Mat &b, const FaceBox &box)
 
 TEST(CompositeAcceptance, LipsStayOnTheUserAndOnlyTheFaceChanges)
 {
+	if (kSanitized)
+		GTEST_SKIP() << "an acceptance measurement: Release only (the sanitizer build runs the firmware's CLI tests)";
 	if (!std::filesystem::exists(kDemo) || !std::filesystem::exists(MOODCAM_MODEL_DIR "/expression_maps.mcm"))
 		GTEST_SKIP() << "needs the demo clip " << kDemo << " and the models (native build)";
 	// The demo's target (tools/demo.sh) is held to the 2 % bound; the others are measured and shown.
