@@ -18,7 +18,7 @@ option(MOODCAM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSaniti
 include(cmake/backends.cmake)
 moodcam_backend(LIBCAMERA "libcamera capture" PKG libcamera)
 moodcam_backend(DRM "DRM/KMS and GBM output" PKG libdrm gbm)
-moodcam_backend(GLES "EGL/GLES compositor" PKG egl glesv2)
+moodcam_backend(GLES "EGL/GLES compositor" PKG egl glesv2 gbm)
 moodcam_backend(GPIOD "libgpiod buttons" PKG libgpiod)
 moodcam_backend(SYSTEMD "systemd notify and journal" PKG libsystemd)
 

@@ -12,6 +12,9 @@
 #include "platform/v4l2/v4l2_camera_source.hpp"
 #include "platform/v4l2/v4l2_output_sink.hpp"
 #include "platform/vision/cpu_compositor.hpp"
+#if MOODCAM_HAVE_GLES
+#include "platform/gles/gles_compositor.hpp"
+#endif
 #include "platform/vision/status_card.hpp"
 #if MOODCAM_HAVE_LIBCAMERA
 #include "platform/libcamera/libcamera_source.hpp"
@@ -122,13 +125,13 @@ Result<std::unique_ptr<composite::Compositor>> makeCompositor(CompositorKind kin
 	if (kind == CompositorKind::Cpu)
 		return composite::makeCpuCompositor();
 #if MOODCAM_HAVE_GLES
-	auto gl = GlesCompositor::open(EglPlatform::Auto);
-	if (gl)
-		return std::unique_ptr<composite::Compositor>(std::move(*gl));
+	auto context = EglContext::open(EglPlatform::Auto);
+	if (context)
+		return std::unique_ptr<composite::Compositor>(std::make_unique<composite::GlesCompositor>(std::move(*context)));
 	if (kind == CompositorKind::Gles)
-		return gl.status();
+		return context.status().withContext("compositor 'gles'");
 	if (note)
-		*note = gl.status().message();
+		*note = context.status().message();
 #else
 	if (kind == CompositorKind::Gles)
 		return unavailable("compositor 'gles': this build has no EGL/GLES (MOODCAM_WITH_GLES)");

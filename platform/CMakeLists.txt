@@ -68,3 +68,11 @@ if(MOODCAM_HAVE_DRM)
   target_link_libraries(moodcam_platform_drm PUBLIC moodcam_core moodcam_platform_system PkgConfig::MOODCAM_DRM)
   target_compile_definitions(moodcam_platform_drm PUBLIC MOODCAM_HAVE_DRM=1)
 endif()
+
+# The compositor on OpenGL ES 3 through a headless EGL context: GBM on the box, Mesa's surfaceless
+# platform elsewhere (MOODCAM_WITH_GLES).
+if(MOODCAM_HAVE_GLES)
+  add_library(moodcam_platform_gles STATIC egl/egl_context.cpp gles/gles_compositor.cpp)
+  target_link_libraries(moodcam_platform_gles PUBLIC moodcam_core moodcam_platform_system PkgConfig::MOODCAM_GLES)
+  target_compile_definitions(moodcam_platform_gles PUBLIC MOODCAM_HAVE_GLES=1)
+endif()

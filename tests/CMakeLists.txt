@@ -68,6 +68,18 @@ moodcam_test(cpu_compositor_test
   LABEL qemu)
 target_include_directories(cpu_compositor_test PRIVATE ${OpenCV_INCLUDE_DIRS})
 
+if(TARGET moodcam_platform_gles)
+  moodcam_test(gles_compositor_test
+    SOURCES platform/gles/gles_compositor_test.cpp
+    LIBS moodcam_alloc_counter moodcam_platform_gles moodcam_platform_vision moodcam_core ${OpenCV_LIBS}
+    LABEL host
+    TIMEOUT 300)
+  target_include_directories(gles_compositor_test PRIVATE ${OpenCV_INCLUDE_DIRS})
+  if(TARGET moodcam-models)
+    add_dependencies(gles_compositor_test moodcam-models)
+  endif()
+endif()
+
 moodcam_test(core_transform_test
   SOURCES core/transform/expression_mapper_test.cpp core/transform/temporal_transform_test.cpp
           core/transform/transform_stage_test.cpp

@@ -157,8 +157,9 @@ TEST(CompositeAcceptance, LipsStayOnTheUserAndOnlyTheFaceChanges)
 			    "frame %.1f dB (outside the landmarks' box: %.1f dB)\n",
 			    expression, changedFrames, 100.0 * lipMean, 100.0 * lipWorst, psnrWorst, psnrLandmarkBoxWorst);
 		EXPECT_GE(changedFrames, kFrames / 2);
-		if (demoTarget)
+		if (demoTarget) {
 			EXPECT_LE(lipMean, 0.02) << "lip landmarks on the output vs the input, mean over frames";
+		}
 		EXPECT_GE(psnrWorst, 40.0) << "outside the face box the output is the input";
 	}
 }

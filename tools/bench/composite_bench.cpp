@@ -132,12 +132,13 @@ BENCHMARK(composeCpu)->Name("composite/cpu")->Args({ 640, 480 })->Args({ 1280, 7
 #if MOODCAM_HAVE_GLES
 void composeGles(benchmark::State &state)
 {
-	auto compositor = GlesCompositor::open(EglPlatform::Auto);
-	if (!compositor) {
-		state.SkipWithError(compositor.status().message().c_str());
+	auto context = EglContext::open(EglPlatform::Auto);
+	if (!context) {
+		state.SkipWithError(context.status().message().c_str());
 		return;
 	}
-	runCompositor(state, **compositor);
+	GlesCompositor compositor(std::move(*context));
+	runCompositor(state, compositor);
 }
 BENCHMARK(composeGles)->Name("composite/gles")->Args({ 640, 480 })->Args({ 1280, 720 })->Unit(benchmark::kMillisecond);
 #endif
