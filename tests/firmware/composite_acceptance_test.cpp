@@ -3,6 +3,7 @@
 // nothing outside the face changed.
 #include "core/base/image.hpp"
 #include "firmware/face_models.hpp"
+#include "tests/support/cv_images.hpp"
 #include "tests/support/run_process.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -26,16 +27,6 @@ constexpr bool kSanitized = true;
 constexpr bool kSanitized = false;
 #endif
 constexpr int kFrames = 120;
-
-ImageView viewOf(cv::Mat &m)
-{
-	ImageView v;
-	v.planes[0] = m.data;
-	v.strides[0] = m.step[0];
-	v.width = m.cols;
-	v.height = m.rows;
-	return v;
-}
 
 std::unique_ptr<Stage> landmarkStage(int width, int height)
 {
@@ -112,7 +103,7 @@ TEST(CompositeAcceptance, LipsStayOnTheUserAndOnlyTheFaceChanges)
 				ASSERT_TRUE(onInput && onOutput);
 			}
 			Frame fi, fo;
-			fi.image = viewOf(in), fo.image = viewOf(out);
+			fi.image = moodcam::test::bgrView(in), fo.image = moodcam::test::bgrView(out);
 			fi.sequence = fo.sequence = static_cast<std::uint64_t>(i);
 			FrameContext ci, co;
 			ci.frame = &fi, co.frame = &fo;

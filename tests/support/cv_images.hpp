@@ -1,5 +1,5 @@
-// Test images through OpenCV: seeded noise (incompressible, so lossless paths are really tested)
-// and a cv::Mat header over an OwnedImage.
+// Test images through OpenCV: seeded noise (incompressible, so lossless paths are really tested),
+// a cv::Mat header over an OwnedImage, and an ImageView over a cv::Mat.
 #pragma once
 
 #include "core/base/owned_image.hpp"
@@ -23,6 +23,18 @@ inline cv::Mat noiseImage(int width, int height, unsigned seed)
 inline cv::Mat matOf(OwnedImage &image)
 {
 	return cv::Mat(image.view().height, image.view().width, CV_8UC3, image.data(), image.view().strides[0]);
+}
+
+// A CV_8UC3 cv::Mat seen as a Bgr888 ImageView (no copy; the view keeps the Mat's row stride).
+inline ImageView bgrView(cv::Mat &m)
+{
+	ImageView v;
+	v.planes[0] = m.data;
+	v.strides[0] = m.step[0];
+	v.width = m.cols;
+	v.height = m.rows;
+	v.format = PixelFormat::Bgr888;
+	return v;
 }
 
 } // namespace moodcam::test

@@ -2,6 +2,7 @@
 // background), and its contract: nothing outside the region changes, fade 0 and v* = v give the
 // frame back, bad input is refused with the frame untouched, no heap per frame.
 #include "platform/gles/gles_compositor.hpp"
+#include "tests/support/cv_images.hpp"
 
 #include "core/composite/face_layers.hpp"
 #include "core/fit/appearance.hpp"
@@ -31,17 +32,6 @@ namespace {
 const std::string kFaceModel = std::string(MOODCAM_MODEL_DIR) + "/face_model.mcm";
 constexpr int kLevels = 5;
 constexpr float kPi = std::numbers::pi_v<float>;
-
-ImageView viewOf(cv::Mat &m)
-{
-	ImageView v;
-	v.planes[0] = m.data;
-	v.strides[0] = m.step[0];
-	v.width = m.cols;
-	v.height = m.rows;
-	v.format = PixelFormat::Bgr888;
-	return v;
-}
 
 cv::Rect rectOf(const PixelRect &r) { return { r.x, r.y, r.width, r.height }; }
 
@@ -180,7 +170,7 @@ protected:
 		render::GBuffer gbuffer;
 		gbuffer.resize(pose.width, pose.height);
 		rasterizer.rasterize(face.view(), fit::PosedFace::camera(fit, pose.width, pose.height), gbuffer);
-		fit::renderShaded(gbuffer, appearance_, viewOf(frame));
+		fit::renderShaded(gbuffer, appearance_, moodcam::test::bgrView(frame));
 		return frame;
 	}
 
@@ -290,11 +280,11 @@ TEST_F(GlesCompositorTest, AgreesWithTheCpuReference)
 		auto cpu = makeCpuCompositor();
 		ASSERT_TRUE(cpu->configure({ c.pose.width, c.pose.height, kLevels }).isOk());
 		cv::Mat expected = frame.clone();
-		ASSERT_TRUE(cpu->compose(layers, viewOf(expected))) << cpu->lastError();
+		ASSERT_TRUE(cpu->compose(layers, moodcam::test::bgrView(expected))) << cpu->lastError();
 
 		auto gles = makeGles(c.pose.width, c.pose.height);
 		cv::Mat out = frame.clone();
-		ASSERT_TRUE(gles->compose(layers, viewOf(out))) << gles->lastError();
+		ASSERT_TRUE(gles->compose(layers, moodcam::test::bgrView(out))) << gles->lastError();
 
 		const cv::Rect roi = rectOf(layers.region);
 		// Over the whole region (what goes out) and over the pixels the composition changed
@@ -330,7 +320,7 @@ TEST_F(GlesCompositorTest, AFadeOfZeroGivesTheFrameBack)
 	ASSERT_TRUE(builder.build(identity_, transformFor(pose, source, target), appearance_, 1, 0.0f, layers));
 	auto gles = makeGles(pose.width, pose.height);
 	cv::Mat out = frame.clone();
-	ASSERT_TRUE(gles->compose(layers, viewOf(out))) << gles->lastError();
+	ASSERT_TRUE(gles->compose(layers, moodcam::test::bgrView(out))) << gles->lastError();
 	EXPECT_LE(cv::norm(out, frame, cv::NORM_INF), 1.0);
 }
 
@@ -348,7 +338,7 @@ TEST_F(GlesCompositorTest, TheSameExpressionGivesTheFrameBack)
 		ASSERT_TRUE(builder.build(identity_, transformFor(pose, v, v), appearance_, 1, 1.0f, layers));
 		auto gles = makeGles(pose.width, pose.height);
 		cv::Mat out = frame.clone();
-		ASSERT_TRUE(gles->compose(layers, viewOf(out))) << gles->lastError();
+		ASSERT_TRUE(gles->compose(layers, moodcam::test::bgrView(out))) << gles->lastError();
 		const cv::Rect roi = rectOf(layers.region);
 		const double db = psnr(out(roi), frame(roi));
 		std::printf("[ PSNR     ] v* = v at %dx%d: output vs input %.2f dB\n", pose.width, pose.height, db);
@@ -369,25 +359,25 @@ TEST_F(GlesCompositorTest, RefusesBadInputAndLeavesTheFrameAlone)
 	auto gles = makeGles(pose.width, pose.height);
 
 	cv::Mat small(240, 320, CV_8UC3, cv::Scalar(1, 2, 3));
-	EXPECT_FALSE(gles->compose(layers, viewOf(small)));
+	EXPECT_FALSE(gles->compose(layers, moodcam::test::bgrView(small)));
 	EXPECT_NE(std::string(gles->lastError()).find("size"), std::string::npos) << gles->lastError();
 
 	cv::Mat out = frame.clone();
 	FaceLayers shifted = layers;
 	shifted.region.x = pose.width - 8;
-	EXPECT_FALSE(gles->compose(shifted, viewOf(out)));
+	EXPECT_FALSE(gles->compose(shifted, moodcam::test::bgrView(out)));
 	EXPECT_NE(std::string(gles->lastError()).find("region"), std::string::npos) << gles->lastError();
 	FaceLayers unaligned = layers;
 	unaligned.region.width -= 1;
-	EXPECT_FALSE(gles->compose(unaligned, viewOf(out)));
+	EXPECT_FALSE(gles->compose(unaligned, moodcam::test::bgrView(out)));
 	FaceLayers noAppearance = layers;
 	noAppearance.appearance = nullptr;
-	EXPECT_FALSE(gles->compose(noAppearance, viewOf(out)));
+	EXPECT_FALSE(gles->compose(noAppearance, moodcam::test::bgrView(out)));
 	EXPECT_NE(std::string(gles->lastError()).find("appearance"), std::string::npos) << gles->lastError();
 	EXPECT_EQ(cv::norm(out, frame, cv::NORM_INF), 0.0);
 
 	// And it still composes afterwards.
-	EXPECT_TRUE(gles->compose(layers, viewOf(out))) << gles->lastError();
+	EXPECT_TRUE(gles->compose(layers, moodcam::test::bgrView(out))) << gles->lastError();
 	EXPECT_STREQ(gles->lastError(), "");
 }
 
@@ -403,13 +393,13 @@ TEST_F(GlesCompositorTest, AFrameWithPaddedRowsComposesAsAPackedOne)
 	ASSERT_TRUE(builder.build(identity_, transformFor(pose, source, target), appearance_, 1, 1.0f, layers));
 	auto gles = makeGles(pose.width, pose.height);
 	cv::Mat packed = frame.clone();
-	ASSERT_TRUE(gles->compose(layers, viewOf(packed))) << gles->lastError();
+	ASSERT_TRUE(gles->compose(layers, moodcam::test::bgrView(packed))) << gles->lastError();
 	// Rows 1925 bytes apart: not a whole number of pixels, so GL cannot step them itself.
 	for (int padding : { 64, 1 }) {
 		cv::Mat storage(pose.height, pose.width * 3 + padding, CV_8UC1, cv::Scalar(0));
 		cv::Mat padded(pose.height, pose.width, CV_8UC3, storage.data, storage.step[0]);
 		frame.copyTo(padded);
-		ASSERT_TRUE(gles->compose(layers, viewOf(padded))) << gles->lastError();
+		ASSERT_TRUE(gles->compose(layers, moodcam::test::bgrView(padded))) << gles->lastError();
 		EXPECT_EQ(cv::norm(padded, packed, cv::NORM_INF), 0.0) << "padding " << padding;
 	}
 }
@@ -427,7 +417,7 @@ TEST_F(GlesCompositorTest, ComposesWithoutHeapAfterWarmUp)
 	auto gles = makeGles(pose.width, pose.height);
 	cv::Mat out = frame.clone();
 	for (int i = 0; i < 3; ++i)
-		ASSERT_TRUE(gles->compose(layers, viewOf(out))) << gles->lastError();
+		ASSERT_TRUE(gles->compose(layers, moodcam::test::bgrView(out))) << gles->lastError();
 	const long before = test::allocationCount();
 	bool ok = true;
 	for (int i = 0; i < 20; ++i) {
@@ -437,7 +427,7 @@ TEST_F(GlesCompositorTest, ComposesWithoutHeapAfterWarmUp)
 		moved.region.width = std::min(pose.width - moved.region.x, layers.region.width + 16 * (i % 2));
 		moved.fade = 0.5f + 0.025f * static_cast<float>(i);
 		frame.copyTo(out);
-		ok = gles->compose(moved, viewOf(out)) && ok;
+		ok = gles->compose(moved, moodcam::test::bgrView(out)) && ok;
 	}
 	const long allocations = test::allocationCount() - before;
 	EXPECT_TRUE(ok) << gles->lastError();

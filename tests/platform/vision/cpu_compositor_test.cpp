@@ -5,6 +5,7 @@
 #include "core/render/spherical_harmonics.hpp"
 #include "platform/vision/cpu_compositor.hpp"
 #include "platform/vision/laplacian_blend.hpp"
+#include "tests/support/cv_images.hpp"
 
 #include <opencv2/core.hpp>
 
@@ -103,17 +104,6 @@ bool makeScene(Scene &s)
 	return true;
 }
 
-ImageView viewOf(cv::Mat &m)
-{
-	ImageView v;
-	v.planes[0] = m.data;
-	v.strides[0] = m.step[0];
-	v.width = m.cols;
-	v.height = m.rows;
-	v.format = PixelFormat::Bgr888;
-	return v;
-}
-
 double maxAbsDiff(const cv::Mat &a, const cv::Mat &b) { return cv::norm(a, b, cv::NORM_INF); }
 
 TEST(CpuCompositor, TheSameExpressionGivesTheFrameBack)
@@ -129,7 +119,7 @@ TEST(CpuCompositor, TheSameExpressionGivesTheFrameBack)
 	auto compositor = makeCpuCompositor();
 	ASSERT_TRUE(compositor->configure({ kW, kH, 5 }).isOk());
 	cv::Mat out = s.frame.clone();
-	ASSERT_TRUE(compositor->compose(layers, viewOf(out))) << compositor->lastError();
+	ASSERT_TRUE(compositor->compose(layers, moodcam::test::bgrView(out))) << compositor->lastError();
 	EXPECT_LE(maxAbsDiff(out, s.frame), 2.0) << "v* = v: the face layer is the frame itself";
 }
 
@@ -146,7 +136,7 @@ TEST(CpuCompositor, ANewExpressionChangesTheFaceAndNothingOutsideTheRegion)
 	auto compositor = makeCpuCompositor();
 	ASSERT_TRUE(compositor->configure({ kW, kH, 5 }).isOk());
 	cv::Mat out = s.frame.clone();
-	ASSERT_TRUE(compositor->compose(layers, viewOf(out))) << compositor->lastError();
+	ASSERT_TRUE(compositor->compose(layers, moodcam::test::bgrView(out))) << compositor->lastError();
 	const PixelRect &r = layers.region;
 	const cv::Rect roi(r.x, r.y, r.width, r.height);
 	cv::Mat diff;
@@ -159,12 +149,12 @@ TEST(CpuCompositor, ANewExpressionChangesTheFaceAndNothingOutsideTheRegion)
 	// A fade of 0 sends the frame out as it came.
 	layers.fade = 0.0f;
 	cv::Mat faded = s.frame.clone();
-	ASSERT_TRUE(compositor->compose(layers, viewOf(faded)));
+	ASSERT_TRUE(compositor->compose(layers, moodcam::test::bgrView(faded)));
 	EXPECT_EQ(maxAbsDiff(faded, s.frame), 0.0);
 	// Half a fade lands about half way.
 	layers.fade = 0.5f;
 	cv::Mat half = s.frame.clone();
-	ASSERT_TRUE(compositor->compose(layers, viewOf(half)));
+	ASSERT_TRUE(compositor->compose(layers, moodcam::test::bgrView(half)));
 	cv::Mat halfDiff;
 	cv::absdiff(half, s.frame, halfDiff);
 	EXPECT_NEAR(cv::sum(halfDiff)[0] / std::max(1.0, cv::sum(diff)[0]), 0.5, 0.1);
@@ -180,11 +170,11 @@ TEST(CpuCompositor, RefusesAFrameOfTheWrongSizeAndARegionOutsideIt)
 	auto compositor = makeCpuCompositor();
 	ASSERT_TRUE(compositor->configure({ kW, kH, 5 }).isOk());
 	cv::Mat small(240, 320, CV_8UC3, cv::Scalar(1, 2, 3));
-	EXPECT_FALSE(compositor->compose(layers, viewOf(small)));
+	EXPECT_FALSE(compositor->compose(layers, moodcam::test::bgrView(small)));
 	EXPECT_NE(std::string(compositor->lastError()).find("size"), std::string::npos);
 	layers.region.x = kW - 8;
 	cv::Mat out = s.frame.clone();
-	EXPECT_FALSE(compositor->compose(layers, viewOf(out)));
+	EXPECT_FALSE(compositor->compose(layers, moodcam::test::bgrView(out)));
 	EXPECT_EQ(maxAbsDiff(out, s.frame), 0.0);
 }
 
