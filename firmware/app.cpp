@@ -153,9 +153,8 @@ int runApp(const std::vector<std::string> &args)
 				std::string why;
 				auto compositor = makeCompositor(cfg.effect.compositor, &why);
 				if (compositor) {
-					if (!why.empty())
-						info(cfg, "compositor: cpu (" + why + ")");
-					info(cfg, std::string("compositor: ") + compositor.value()->name());
+					info(cfg, std::string("compositor: ") + compositor.value()->name() +
+							  (why.empty() ? "" : " (" + why + ")"));
 					// Live: a frame whose earlier stages ran past their share of the frame goes out unchanged.
 					const double skipAfterMs =
 						in.live ? std::max(0.0, cfg.budgets.frameMs - cfg.budgets.compositeMs) : 0.0;
