@@ -26,7 +26,7 @@ add_compile_options(-Wall -Wextra -Wno-psabi)
 if(MOODCAM_SANITIZE)
   # -O1: unoptimised Eigen is hundreds of times slower (the fit and appearance tests would take
   # hours); assertions stay on, and -O1 is what the sanitizers' authors recommend.
-  add_compile_options(-O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_compile_options(-O1 -g1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -321,13 +321,14 @@ if(NOT CMAKE_CROSSCOMPILING)
 endif()
 
 # The .deb of this build (the aarch64 one is checked by tools/test.sh: host tools, cross build).
-if(NOT CMAKE_CROSSCOMPILING)
+# Not of a sanitizer build: nobody ships one.
+if(NOT CMAKE_CROSSCOMPILING AND NOT MOODCAM_SANITIZE)
   add_test(NAME packaging.deb COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/packaging/check_deb.sh ${CMAKE_BINARY_DIR} amd64)
   set_tests_properties(packaging.deb PROPERTIES TIMEOUT 300 LABELS host SKIP_RETURN_CODE 77)
 endif()
 
-# House rules on the source tree itself.
-if(NOT CMAKE_CROSSCOMPILING)
+# House rules on the source tree itself (once: the Release build checks them).
+if(NOT CMAKE_CROSSCOMPILING AND NOT MOODCAM_SANITIZE)
   add_test(NAME style.check_sources COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/style/check_sources.sh ${PROJECT_SOURCE_DIR})
   set_tests_properties(style.check_sources PROPERTIES TIMEOUT 120 LABELS host SKIP_RETURN_CODE 77)
 endif()

@@ -1,10 +1,13 @@
 # Host-only programs: the model converter, the landmark CLI, benchmarks.
 
-# Where the converted models live. A cross build cannot run the converter, so it uses the native
-# build's models (tools/test.sh builds native first); tests that need them skip when absent.
-if(CMAKE_CROSSCOMPILING)
+# Where the converted models live. A cross build cannot run the converter, and a sanitizer build
+# would make the same files slowly, so both use the native build's models and demo clip
+# (tools/test.sh builds native first); tests that need them skip when absent.
+if(CMAKE_CROSSCOMPILING OR MOODCAM_SANITIZE)
+  set(MOODCAM_MAKES_ASSETS OFF)
   set(MOODCAM_MODEL_DIR "${PROJECT_SOURCE_DIR}/build/native/models" CACHE PATH "Folder of converted models")
 else()
+  set(MOODCAM_MAKES_ASSETS ON)
   set(MOODCAM_MODEL_DIR "${CMAKE_BINARY_DIR}/models" CACHE PATH "Folder of converted models")
 endif()
 set(MOODCAM_ASSET_DIR "${PROJECT_SOURCE_DIR}/build/assets" CACHE PATH "Folder of fetched assets (tools/setup.sh)")
@@ -66,20 +69,22 @@ if(NOT CMAKE_CROSSCOMPILING)
   target_link_libraries(moodcam-convert-landmarks PRIVATE moodcam_core moodcam_platform_vision nlohmann_json::nlohmann_json ${OpenCV_LIBS})
   target_include_directories(moodcam-convert-landmarks PRIVATE ${OpenCV_INCLUDE_DIRS})
 
-  add_custom_command(
-    OUTPUT ${MOODCAM_MODEL_DIR}/landmarks.mcm
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_MODEL_DIR}
-    COMMAND moodcam-convert-landmarks
-      --manifest ${MOODCAM_FACE_API_DIR}/face_landmark_68_model-weights_manifest.json
-      --weights ${MOODCAM_FACE_API_DIR}/face_landmark_68_model.bin
-      --detector ${MOODCAM_DETECTOR}
-      --out ${MOODCAM_MODEL_DIR}/landmarks.mcm
-      ${MOODCAM_CALIBRATION_PHOTOS}
-    DEPENDS moodcam-convert-landmarks
-      ${MOODCAM_FACE_API_DIR}/face_landmark_68_model-weights_manifest.json ${MOODCAM_FACE_API_DIR}/face_landmark_68_model.bin
-      ${MOODCAM_CALIBRATION_PHOTOS}
-    COMMENT "Converting the face-api landmark model"
-    VERBATIM)
+  if(MOODCAM_MAKES_ASSETS)
+    add_custom_command(
+      OUTPUT ${MOODCAM_MODEL_DIR}/landmarks.mcm
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_MODEL_DIR}
+      COMMAND moodcam-convert-landmarks
+        --manifest ${MOODCAM_FACE_API_DIR}/face_landmark_68_model-weights_manifest.json
+        --weights ${MOODCAM_FACE_API_DIR}/face_landmark_68_model.bin
+        --detector ${MOODCAM_DETECTOR}
+        --out ${MOODCAM_MODEL_DIR}/landmarks.mcm
+        ${MOODCAM_CALIBRATION_PHOTOS}
+      DEPENDS moodcam-convert-landmarks
+        ${MOODCAM_FACE_API_DIR}/face_landmark_68_model-weights_manifest.json ${MOODCAM_FACE_API_DIR}/face_landmark_68_model.bin
+        ${MOODCAM_CALIBRATION_PHOTOS}
+      COMMENT "Converting the face-api landmark model"
+      VERBATIM)
+  endif()
 
   # The 3D face model (ICT Face Model Light from ../shared/assets) → face_model.mcm.
   set(MOODCAM_FACE_MODEL_SOURCE "${PROJECT_SOURCE_DIR}/../shared/assets/ict-face-model-light" CACHE PATH "ICT Face Model folder")
@@ -87,13 +92,15 @@ if(NOT CMAKE_CROSSCOMPILING)
   target_link_libraries(moodcam-import-face PRIVATE moodcam_core nlohmann_json::nlohmann_json)
   file(GLOB MOODCAM_FACE_MODEL_FILES CONFIGURE_DEPENDS ${MOODCAM_FACE_MODEL_SOURCE}/*.obj ${MOODCAM_FACE_MODEL_SOURCE}/*.json
        ${MOODCAM_FACE_MODEL_SOURCE}/expressions/*.obj ${MOODCAM_FACE_MODEL_SOURCE}/identities/*.obj)
-  add_custom_command(
-    OUTPUT ${MOODCAM_MODEL_DIR}/face_model.mcm
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_MODEL_DIR}
-    COMMAND moodcam-import-face --model ${MOODCAM_FACE_MODEL_SOURCE} --out ${MOODCAM_MODEL_DIR}/face_model.mcm
-    DEPENDS moodcam-import-face ${MOODCAM_FACE_MODEL_FILES}
-    COMMENT "Importing the ICT face model"
-    VERBATIM)
+  if(MOODCAM_MAKES_ASSETS)
+    add_custom_command(
+      OUTPUT ${MOODCAM_MODEL_DIR}/face_model.mcm
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_MODEL_DIR}
+      COMMAND moodcam-import-face --model ${MOODCAM_FACE_MODEL_SOURCE} --out ${MOODCAM_MODEL_DIR}/face_model.mcm
+      DEPENDS moodcam-import-face ${MOODCAM_FACE_MODEL_FILES}
+      COMMENT "Importing the ICT face model"
+      VERBATIM)
+  endif()
   # moodcam-train: the expression mappings (the shipped models/expression_maps.mcm comes from it,
   # see the README for the command).
   add_executable(moodcam-train train/moodcam_train.cpp)
@@ -102,15 +109,17 @@ if(NOT CMAKE_CROSSCOMPILING)
   target_link_libraries(moodcam-mapping-report PRIVATE moodcam_train)
 
   # The expression maps are trained offline (moodcam-train, see the README) and committed.
-  add_custom_command(
-    OUTPUT ${MOODCAM_MODEL_DIR}/expression_maps.mcm
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_MODEL_DIR}
-    COMMAND ${CMAKE_COMMAND} -E copy ${PROJECT_SOURCE_DIR}/models/expression_maps.mcm ${MOODCAM_MODEL_DIR}/expression_maps.mcm
-    DEPENDS ${PROJECT_SOURCE_DIR}/models/expression_maps.mcm
-    COMMENT "Copying the trained expression maps"
-    VERBATIM)
-  add_custom_target(moodcam-models ALL DEPENDS ${MOODCAM_MODEL_DIR}/landmarks.mcm ${MOODCAM_MODEL_DIR}/face_model.mcm
-                                               ${MOODCAM_MODEL_DIR}/expression_maps.mcm)
+  if(MOODCAM_MAKES_ASSETS)
+    add_custom_command(
+      OUTPUT ${MOODCAM_MODEL_DIR}/expression_maps.mcm
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_MODEL_DIR}
+      COMMAND ${CMAKE_COMMAND} -E copy ${PROJECT_SOURCE_DIR}/models/expression_maps.mcm ${MOODCAM_MODEL_DIR}/expression_maps.mcm
+      DEPENDS ${PROJECT_SOURCE_DIR}/models/expression_maps.mcm
+      COMMENT "Copying the trained expression maps"
+      VERBATIM)
+    add_custom_target(moodcam-models ALL DEPENDS ${MOODCAM_MODEL_DIR}/landmarks.mcm ${MOODCAM_MODEL_DIR}/face_model.mcm
+                                                 ${MOODCAM_MODEL_DIR}/expression_maps.mcm)
+  endif()
 
   # moodcam-demo-clip: the demo photo made to talk (the compositor re-renders a speech sequence), with a truth CSV.
   add_executable(moodcam-demo-clip synth/moodcam_demo_clip.cpp)
@@ -118,15 +127,17 @@ if(NOT CMAKE_CROSSCOMPILING)
   target_include_directories(moodcam-demo-clip PRIVATE ${OpenCV_INCLUDE_DIRS})
 
   # The demo input: the astronaut photo talking (fit, scripted speech, re-rendered), with its truth.
-  add_custom_command(
-    OUTPUT ${MOODCAM_DEMO_CLIP} ${MOODCAM_DEMO_TRUTH}
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_DEMO_DIR}
-    COMMAND moodcam-demo-clip --photo ${MOODCAM_ASSET_DIR}/astronaut.png --model-dir ${MOODCAM_MODEL_DIR}
-      --detector ${MOODCAM_DETECTOR} --out ${MOODCAM_DEMO_CLIP} --truth ${MOODCAM_DEMO_TRUTH} --frames 150 --seed 1
-    DEPENDS moodcam-demo-clip ${MOODCAM_ASSET_DIR}/astronaut.png ${MOODCAM_MODEL_DIR}/landmarks.mcm ${MOODCAM_MODEL_DIR}/face_model.mcm
-    COMMENT "Making the talking demo clip"
-    VERBATIM)
-  add_custom_target(moodcam-demo-input ALL DEPENDS ${MOODCAM_DEMO_CLIP})
+  if(MOODCAM_MAKES_ASSETS)
+    add_custom_command(
+      OUTPUT ${MOODCAM_DEMO_CLIP} ${MOODCAM_DEMO_TRUTH}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_DEMO_DIR}
+      COMMAND moodcam-demo-clip --photo ${MOODCAM_ASSET_DIR}/astronaut.png --model-dir ${MOODCAM_MODEL_DIR}
+        --detector ${MOODCAM_DETECTOR} --out ${MOODCAM_DEMO_CLIP} --truth ${MOODCAM_DEMO_TRUTH} --frames 150 --seed 1
+      DEPENDS moodcam-demo-clip ${MOODCAM_ASSET_DIR}/astronaut.png ${MOODCAM_MODEL_DIR}/landmarks.mcm ${MOODCAM_MODEL_DIR}/face_model.mcm
+      COMMENT "Making the talking demo clip"
+      VERBATIM)
+    add_custom_target(moodcam-demo-input ALL DEPENDS ${MOODCAM_DEMO_CLIP})
+  endif()
 endif()
 
 if(MOODCAM_BUILD_BENCH)
