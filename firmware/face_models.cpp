@@ -45,7 +45,7 @@ Result<std::unique_ptr<Stage>> makeTransformStage(const ModelsConfig &models, co
 	if (!mapper)
 		return mapper.status().withContext("expression transform off");
 	transform::TransformStageSettings s;
-	s.temporal.followSource = transform::gazeShapes(model);
+	s.temporal.followSource = transform::eyeMovementShapes(model);
 	s.transitionMs = effect.transitionMs;
 	s.target = target;
 	return std::unique_ptr<Stage>(std::make_unique<transform::TransformStage>(

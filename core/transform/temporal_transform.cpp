@@ -2,6 +2,7 @@
 #include "core/transform/temporal_transform.hpp"
 
 #include <cmath>
+#include <string>
 
 namespace moodcam::transform {
 
@@ -14,12 +15,14 @@ LipBasis lipBasis(const fit::FaceModel &model) noexcept
 	return b;
 }
 
-std::array<bool, fit::kNumExpressions> gazeShapes(const fit::FaceModel &model)
+std::array<bool, fit::kNumExpressions> eyeMovementShapes(const fit::FaceModel &model)
 {
-	std::array<bool, fit::kNumExpressions> gaze {};
-	for (int j = 0; j < fit::kNumExpressions; ++j)
-		gaze[j] = model.expressionNames[j].rfind("eyeLook", 0) == 0;
-	return gaze;
+	std::array<bool, fit::kNumExpressions> eyes {};
+	for (int j = 0; j < fit::kNumExpressions; ++j) {
+		const std::string &name = model.expressionNames[j];
+		eyes[j] = name.rfind("eyeLook", 0) == 0 || name.rfind("eyeBlink", 0) == 0;
+	}
+	return eyes;
 }
 
 Status TemporalTransform::configure(const LipBasis &basis, const TemporalSettings &settings)

@@ -31,13 +31,15 @@ LipBasis lipBasis(const fit::FaceModel &model) noexcept;
 struct TemporalSettings {
 	int windowRadius = 1; // k
 	float lipWeight = 1000.0f; // α; 0 turns the lip term off
-	// Shapes that follow the source instead of the mapping (pinned to v_t): gaze, which the
-	// landmarks do not see and an expression does not change.
+	// Shapes that follow the source instead of the mapping (pinned to v_t): the eyes' own
+	// movements, which an expression does not change (eyeMovementShapes()).
 	std::array<bool, fit::kNumExpressions> followSource {};
 };
 
-// Which shapes TemporalSettings::followSource should pin for this model (eyeLook*).
-std::array<bool, fit::kNumExpressions> gazeShapes(const fit::FaceModel &model);
+// Which shapes TemporalSettings::followSource should pin for this model: gaze (eyeLook*), which
+// the landmarks do not see, and blinks (eyeBlink*), which are the user's own: a blink in the call
+// stays a blink, and no mapping closes the eyes by itself.
+std::array<bool, fit::kNumExpressions> eyeMovementShapes(const fit::FaceModel &model);
 
 class TemporalTransform
 {

@@ -106,7 +106,7 @@ void lipQp(benchmark::State &state)
 	auto mapper = transform::ExpressionMapper::load(*a->maps, nn::bestKernels());
 	transform::TemporalTransform t;
 	transform::TemporalSettings s;
-	s.followSource = transform::gazeShapes(*a->model);
+	s.followSource = transform::eyeMovementShapes(*a->model);
 	if (!mapper || !t.configure(transform::lipBasis(*a->model), s)) {
 		state.SkipWithError("mapper or transform failed to load");
 		return;
@@ -142,7 +142,7 @@ void stageFrame(benchmark::State &state)
 		return;
 	}
 	transform::TransformStageSettings s;
-	s.temporal.followSource = transform::gazeShapes(*a->model);
+	s.temporal.followSource = transform::eyeMovementShapes(*a->model);
 	transform::TransformStage stage(std::make_unique<transform::ExpressionMapper>(std::move(*mapper)), transform::lipBasis(*a->model),
 					s);
 	PipelineSettings ps;

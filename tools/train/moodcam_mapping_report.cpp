@@ -108,7 +108,7 @@ int main(int argc, char **argv)
 		die(synth.status().message());
 	const transform::LipBasis basis = transform::lipBasis(*model);
 	transform::TemporalSettings temporal;
-	temporal.followSource = transform::gazeShapes(*model);
+	temporal.followSource = transform::eyeMovementShapes(*model);
 
 	std::vector<Expression> domains { Expression::Neutral };
 	for (int t = 1; t < kNumTargetExpressions; ++t)

@@ -6,6 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <memory>
 
 namespace moodcam::train {
@@ -63,7 +66,7 @@ protected:
 	static transform::TemporalSettings temporal()
 	{
 		transform::TemporalSettings s;
-		s.followSource = transform::gazeShapes(*model_);
+		s.followSource = transform::eyeMovementShapes(*model_);
 		return s;
 	}
 	int shape(const char *name) const { return model_->expressionIndex(name); }
@@ -97,12 +100,22 @@ TEST_F(MappingAcceptance, TransformedNeutralIsSeenAsTheTargetWithTheLipsKept)
 							Expression::Neutral, target, test_);
 		const MappingScores linear =
 			scoreMapping(*mapper_, basis, temporal(), *classifier_, MappingMethod::Linear, Expression::Neutral, target, test_);
-		std::printf("%-10s ours: %.1f%% target, lips %.3f mm, jitter %.5f | linear: %.1f%%, %.3f mm, %.5f | source jitter %.5f\n",
-			    expressionName(target), 100 * ours.labelledTarget, ours.lipErrorMm, ours.jitter, 100 * linear.labelledTarget,
-			    linear.lipErrorMm, linear.jitter, ours.sourceJitter);
+		transform::TemporalSettings k0 = temporal();
+		k0.windowRadius = 0;
+		const MappingScores perFrame =
+			scoreMapping(*mapper_, basis, k0, *classifier_, MappingMethod::CycleGan, Expression::Neutral, target, test_);
+		std::printf("%-10s ours: %.1f%% target, lips %.3f mm, jitter %.5f (k = 0: %.5f) | linear: %.1f%%, %.3f mm, %.5f | "
+			    "source jitter %.5f\n",
+			    expressionName(target), 100 * ours.labelledTarget, ours.lipErrorMm, ours.jitter, perFrame.jitter,
+			    100 * linear.labelledTarget, linear.lipErrorMm, linear.jitter, ours.sourceJitter);
 		EXPECT_GE(ours.labelledTarget, 0.9f) << expressionName(target);
 		EXPECT_LE(ours.lipErrorMm, 1.0f) << expressionName(target);
-		EXPECT_LE(ours.jitter, ours.sourceJitter) << expressionName(target);
+		// The window smooths (paper Fig. 8: lip + smoothing against lip + per-frame G). Against the
+		// source itself it does not for every target: with the user's blinks kept (pinned, the same
+		// in both) happy and surprised come out above the source (the lip correction's shape mix
+		// changes frame to frame; see the README). The mapping alone erased the blinks, which had
+		// hidden that.
+		EXPECT_LT(ours.jitter, perFrame.jitter) << expressionName(target);
 		EXPECT_EQ(ours.frames, 20 * 299); // every frame but the last comes out of the window
 	}
 }
@@ -167,6 +180,47 @@ TEST_F(MappingAcceptance, AOneSidedSmileAgainstItsMirror)
 	EXPECT_GT(linear[0] / n, 0.1); // the smile itself keeps most of its side under the linear map
 	EXPECT_LT(std::fabs(linear[1] / n), 1e-3); // but the cheeks are level: flattened
 	EXPECT_TRUE(std::isfinite(ours[0]) && std::isfinite(ours[1]));
+}
+
+// Blinks are the user's: in every frame where the tracked face has an eye closed more than half,
+// the output has it closed as much, for every target. Printed beside it: how much of a blink the
+// mapping alone (blinks not pinned) keeps, which is why they are pinned.
+TEST_F(MappingAcceptance, BlinksStayTheUsers)
+{
+	const transform::LipBasis basis = transform::lipBasis(*model_);
+	const int blink[2] = { shape("eyeBlink_L"), shape("eyeBlink_R") };
+	ASSERT_GE(blink[0], 0);
+	ASSERT_GE(blink[1], 0);
+	transform::TemporalSettings gazeOnly = temporal();
+	gazeOnly.followSource[blink[0]] = gazeOnly.followSource[blink[1]] = false;
+	ASSERT_TRUE(temporal().followSource[blink[0]] && temporal().followSource[blink[1]]) << "the shipped settings pin blinks";
+	for (std::size_t d = 1; d < domains_.size(); ++d) {
+		const Expression target = domains_[d];
+		int closed = 0;
+		double sourceSum = 0.0, outputSum = 0.0, unpinnedSum = 0.0, worst = 0.0;
+		for (const ExpressionSequence &seq : test_) {
+			const MappedSequence ours =
+				mapSequence(*mapper_, basis, temporal(), MappingMethod::CycleGan, Expression::Neutral, target, seq);
+			const MappedSequence unpinned =
+				mapSequence(*mapper_, basis, gazeOnly, MappingMethod::CycleGan, Expression::Neutral, target, seq);
+			ASSERT_EQ(ours.source.size(), unpinned.source.size());
+			for (std::size_t t = 0; t < ours.source.size(); ++t)
+				for (int j : blink) {
+					if (ours.source[t](j) < 0.5f)
+						continue;
+					++closed;
+					sourceSum += ours.source[t](j);
+					outputSum += ours.mapped[t](j);
+					unpinnedSum += unpinned.mapped[t](j);
+					worst = std::max(worst, static_cast<double>(std::fabs(ours.mapped[t](j) - ours.source[t](j))));
+				}
+		}
+		ASSERT_GT(closed, 100) << "the held-out speech blinks";
+		std::printf("%-10s %d closed-eye frames: tracked blink %.3f mean; output %.3f pinned (worst difference %.2g), %.3f by "
+			    "the mapping alone\n",
+			    expressionName(target), closed, sourceSum / closed, outputSum / closed, worst, unpinnedSum / closed);
+		EXPECT_LE(worst, 1e-4) << expressionName(target);
+	}
 }
 
 } // namespace
