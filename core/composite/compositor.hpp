@@ -9,14 +9,15 @@
 //     normals, ρ the albedo at the interpolated UV and shade() the SH shading of paper Eq. 2. So the
 //     skin keeps the frame's own detail, moved with the expression, and its shading follows the new
 //     normals; with v* = v the layer is the frame itself.
-//  2. Mouth layer, where the face layer leaves a pixel uncovered inside the mouth: a fan of
-//     triangles (c, m_k, m_k+1) over the mouth loop (the mesh's inner-lip boundary) and its centre c,
-//     projected with v* (target) and with v (source). A pixel with affine barycentrics β in a target
-//     triangle takes C(p) = S(Σ β_i s_i), s the source points: the source mouth interior warped to
-//     the new lip contour.
-//  3. Everything else — eyes (holes of the mesh), hair, background — keeps the source: mask M = 0.
+//  2. Mouth and eye layers, where the face layer leaves a pixel uncovered inside a hole of the
+//     mesh: for each hole loop (the inner-lip boundary, then the eye openings' boundaries), a fan of
+//     triangles (c, m_k, m_k+1) over the loop and its centre c, projected with v* (target) and with
+//     v (source). A pixel with affine barycentrics β in a target triangle takes C(p) = S(Σ β_i s_i),
+//     s the source points: the source mouth interior warped to the new lip contour, the source eye
+//     to the new lids. Where fans overlap, the first drawn (mouth, then eyes, then by k) wins.
+//  3. Everything else — hair, background — keeps the source: mask M = 0.
 //  4. Laplacian pyramid blend (Burt & Adelson) of the difference D = C − S under the mask M (1 on
-//     the face and mouth layers): G_0 = (D, M), G_l+1 = 2×2 box average of G_l,
+//     the face, mouth and eye layers): G_0 = (D, M), G_l+1 = 2×2 box average of G_l,
 //     R_L−1 = M_L−1 ⊙ D_L−1, R_l = M_l ⊙ (D_l − up(D_l+1)) + up(R_l+1), up() bilinear ×2 with pixel
 //     centres at half-integers and edges clamped. Output clamp(S + fade·R_0) in 8 bits, rounded.
 //     Only `region` changes; it is padded so the blend fades out inside it.
@@ -30,6 +31,7 @@
 
 #include <Eigen/Core>
 
+#include <array>
 #include <span>
 
 namespace moodcam::composite {
@@ -43,6 +45,9 @@ struct PixelRect {
 
 	bool empty() const noexcept { return width <= 0 || height <= 0; }
 };
+
+// Holes of the face mesh the compositor fills from the source: the mouth and two eyes.
+inline constexpr int kMaxHoles = 3;
 
 struct CompositorSettings {
 	int width = 0; // frame size
@@ -64,8 +69,9 @@ struct FaceLayers {
 	std::span<const render::Triangle> triangles;
 	std::span<const render::Triangle> triangleUvs;
 	std::span<const Eigen::Vector2f> uvs;
-	// Vertex indices of the inner-lip boundary loop, in order around it.
-	std::span<const int> mouthLoop;
+	// Vertex indices of the hole loops, each in order around it: the inner lips first, then the
+	// eyes (empty when the mesh has no eye openings).
+	std::array<std::span<const int>, kMaxHoles> holes;
 	render::Camera camera; // full-frame pinhole camera of the fit
 	const fit::Appearance *appearance = nullptr; // valid albedo (RGB) and lighting
 	// Changes when the appearance's contents change (a new person): compositors that copy it

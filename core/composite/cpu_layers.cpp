@@ -1,5 +1,5 @@
-// The face and mouth layers on the CPU: the rasterizer's G-buffer of the target mesh, the source
-// frame sampled through the source mesh, the mouth fan warped in 2D.
+// The face, mouth and eye layers on the CPU: the rasterizer's G-buffer of the target mesh, the
+// source frame sampled through the source mesh, the hole fans warped in 2D.
 #include "core/composite/cpu_layers.hpp"
 
 #include "core/render/spherical_harmonics.hpp"
@@ -101,8 +101,15 @@ void CpuLayers::draw(const FaceLayers &layers, const ImageView &frame) noexcept
 		}
 	}
 
-	// The mouth fan, behind the face: only pixels the face leaves uncovered.
-	const std::span<const int> loop = layers.mouthLoop;
+	// The hole fans, behind the face: only pixels the face leaves uncovered.
+	for (const std::span<const int> loop : layers.holes)
+		drawFan(layers, loop, camera, frame);
+}
+
+void CpuLayers::drawFan(const FaceLayers &layers, std::span<const int> loop, const render::Camera &camera, const ImageView &frame) noexcept
+{
+	const PixelRect &r = layers.region;
+	const int w = r.width, h = r.height;
 	if (loop.size() < 3)
 		return;
 	Eigen::Vector3f targetCentre = Eigen::Vector3f::Zero(), sourceCentre = Eigen::Vector3f::Zero();

@@ -1,9 +1,10 @@
-// The CPU drawing of the face and mouth layers (steps 1–3 of compositor.hpp) into a float buffer.
+// The CPU drawing of the face, mouth and eye layers (steps 1–3 of compositor.hpp) into a float buffer.
 #pragma once
 
 #include "core/composite/compositor.hpp"
 #include "core/render/rasterizer.hpp"
 
+#include <span>
 #include <vector>
 
 namespace moodcam::composite {
@@ -23,6 +24,9 @@ public:
 	const render::GBuffer &gbuffer() const noexcept { return gbuffer_; } // of the last region
 
 private:
+	// Step 2 for one hole loop: camera is the region's.
+	void drawFan(const FaceLayers &layers, std::span<const int> loop, const render::Camera &camera, const ImageView &frame) noexcept;
+
 	CompositorSettings settings_;
 	render::Rasterizer rasterizer_;
 	render::GBuffer gbuffer_;

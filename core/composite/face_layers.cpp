@@ -1,4 +1,4 @@
-// FaceLayers: posing both meshes, finding the mouth loop, placing the region.
+// FaceLayers: posing both meshes, finding the hole loops, placing the region.
 #include "core/composite/face_layers.hpp"
 
 #include <algorithm>
@@ -9,9 +9,11 @@
 
 namespace moodcam::composite {
 
-Result<std::vector<int>> findMouthLoop(const fit::FaceModel &model)
+namespace {
+
+// Every closed boundary loop of the mesh (edges used by one triangle only), each in order.
+std::vector<std::vector<int>> boundaryLoops(const fit::FaceModel &model)
 {
-	// Boundary edges: used by exactly one triangle.
 	std::map<std::pair<int, int>, int> uses;
 	for (const render::Triangle &t : model.triangles)
 		for (int k = 0; k < 3; ++k) {
@@ -24,13 +26,7 @@ Result<std::vector<int>> findMouthLoop(const fit::FaceModel &model)
 			next[edge.first].push_back(edge.second);
 			next[edge.second].push_back(edge.first);
 		}
-	Eigen::Vector3f lips = Eigen::Vector3f::Zero();
-	for (int i = 60; i <= 67; ++i)
-		lips += model.neutral[model.landmarkVertices[i]];
-	lips /= 8.0f;
-
-	std::vector<int> best;
-	float bestDistance = std::numeric_limits<float>::infinity();
+	std::vector<std::vector<int>> loops;
 	std::map<int, bool> seen;
 	for (const auto &[start, neighbours] : next) {
 		if (seen[start])
@@ -56,21 +52,52 @@ Result<std::vector<int>> findMouthLoop(const fit::FaceModel &model)
 			previous = current;
 			current = step;
 		}
-		if (!closed || loop.size() < 3)
-			continue;
+		if (closed && loop.size() >= 3)
+			loops.push_back(std::move(loop));
+	}
+	return loops;
+}
+
+// The loop whose centroid is nearest the mean of landmark vertices first..last, if within
+// maxDistance (cm); else empty. Several holes never share a loop: a loop is taken once.
+std::vector<int> nearestLoop(const fit::FaceModel &model, std::vector<std::vector<int>> &loops, int first, int last, float maxDistance)
+{
+	Eigen::Vector3f landmarks = Eigen::Vector3f::Zero();
+	for (int i = first; i <= last; ++i)
+		landmarks += model.neutral[model.landmarkVertices[i]];
+	landmarks /= static_cast<float>(last - first + 1);
+	std::size_t best = loops.size();
+	float bestDistance = std::numeric_limits<float>::infinity();
+	for (std::size_t i = 0; i < loops.size(); ++i) {
 		Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
-		for (int v : loop)
+		for (int v : loops[i])
 			centroid += model.neutral[v];
-		centroid /= static_cast<float>(loop.size());
-		if (const float d = (centroid - lips).norm(); d < bestDistance) {
+		centroid /= static_cast<float>(loops[i].size());
+		if (const float d = (centroid - landmarks).norm(); d < bestDistance) {
 			bestDistance = d;
-			best = std::move(loop);
+			best = i;
 		}
 	}
-	// A loop much farther than the mouth's size is some other hole (an eye).
-	if (best.empty() || bestDistance > 2.0f)
+	if (best == loops.size() || bestDistance > maxDistance)
+		return {};
+	std::vector<int> loop = std::move(loops[best]);
+	loops.erase(loops.begin() + static_cast<std::ptrdiff_t>(best));
+	return loop;
+}
+
+} // namespace
+
+Result<FaceHoles> findFaceHoles(const fit::FaceModel &model)
+{
+	std::vector<std::vector<int>> loops = boundaryLoops(model);
+	FaceHoles holes;
+	// A loop much farther than the mouth's or an eye's size is some other hole.
+	holes.mouth = nearestLoop(model, loops, 60, 67, 2.0f);
+	if (holes.mouth.empty())
 		return notFound("face model: no boundary loop around the mouth (the mesh has no mouth opening)");
-	return best;
+	holes.rightEye = nearestLoop(model, loops, 36, 41, 2.0f);
+	holes.leftEye = nearestLoop(model, loops, 42, 47, 2.0f);
+	return holes;
 }
 
 PixelRect alignedRegion(float minX, float minY, float maxX, float maxY, int margin, int multiple, int width, int height) noexcept
@@ -105,10 +132,10 @@ Status FaceLayerBuilder::configure(const fit::FaceModel &model, const Compositor
 				       " and pyramid levels " + std::to_string(settings.levels) + " must be positive and 1..8");
 	MOODCAM_TRY(source_.configure(model));
 	MOODCAM_TRY(target_.configure(model));
-	auto loop = findMouthLoop(model);
-	if (!loop)
-		return loop.status();
-	mouthLoop_ = std::move(loop.value());
+	auto holes = findFaceHoles(model);
+	if (!holes)
+		return holes.status();
+	holes_ = std::move(holes.value());
 	model_ = &model;
 	settings_ = settings;
 	return Status::ok();
@@ -135,8 +162,9 @@ bool FaceLayerBuilder::build(const fit::IdentityVector &identity, const transfor
 	};
 	for (const Eigen::Vector3f &p : target_.positions())
 		extend(p);
-	for (int v : mouthLoop_)
-		extend(source_.positions()[v]);
+	for (const std::vector<int> *loop : { &holes_.mouth, &holes_.rightEye, &holes_.leftEye })
+		for (int v : *loop)
+			extend(source_.positions()[v]);
 	const int multiple = 1 << (settings_.levels - 1);
 	// Far outside the frame (a mesh within a hair of the camera plane) counts as nowhere.
 	const float far = 4.0f * static_cast<float>(std::max(settings_.width, settings_.height));
@@ -156,7 +184,7 @@ bool FaceLayerBuilder::build(const fit::IdentityVector &identity, const transfor
 	out.triangles = m.triangles;
 	out.triangleUvs = m.triangleUvs;
 	out.uvs = m.uvs;
-	out.mouthLoop = mouthLoop_;
+	out.holes = { holes_.mouth, holes_.rightEye, holes_.leftEye };
 	out.camera = camera;
 	out.appearance = &appearance;
 	out.appearanceGeneration = appearanceGeneration;

@@ -1,4 +1,4 @@
-// Builds a frame's FaceLayers: the source and target meshes posed, the mouth loop, the region.
+// Builds a frame's FaceLayers: the source and target meshes posed, the hole loops, the region.
 #pragma once
 
 #include "core/composite/compositor.hpp"
@@ -10,10 +10,18 @@
 
 namespace moodcam::composite {
 
-// The mesh's boundary loop around the mouth opening: of the loops of edges used by one triangle
-// only, the one whose centroid (neutral mesh) is nearest the mean of the inner-lip landmark
-// vertices (iBUG 60–67). Ordered around the loop. Fails when the mesh has no closed loop there.
-[[nodiscard]] Result<std::vector<int>> findMouthLoop(const fit::FaceModel &model);
+// The mesh's openings, each a boundary loop (edges used by one triangle only) ordered around it.
+struct FaceHoles {
+	std::vector<int> mouth; // inner lips
+	std::vector<int> rightEye, leftEye; // the person's right and left; empty without eye openings
+};
+
+// Of the closed boundary loops, the mouth is the one whose centroid (neutral mesh) is nearest the
+// mean of the inner-lip landmark vertices (iBUG 60–67), and each eye the one nearest the mean of
+// that eye's landmark vertices (36–41, 42–47), when that is no farther than 2 cm (else the mesh
+// has no opening there: it may model the eyeballs, or close the lids). Fails when the mesh has no
+// closed loop at the mouth.
+[[nodiscard]] Result<FaceHoles> findFaceHoles(const fit::FaceModel &model);
 
 // The smallest rectangle whose sides are multiples of `multiple` that holds `box` grown by
 // `margin` on every side, moved (not cut) to lie inside width × height; cut only where the frame
@@ -28,18 +36,18 @@ public:
 
 	// Poses the source (transform.source) and target (transform.expression) meshes in the
 	// transform's pose for `identity`, and sets the region around the target mesh's projection
-	// (with the source mouth), padded by 2^levels pixels. False when the face projects nowhere
+	// (with the source holes), padded by 2^levels pixels. False when the face projects nowhere
 	// in the frame (behind the camera or outside it). No heap.
 	bool build(const fit::IdentityVector &identity, const transform::TransformResult &transform, const fit::Appearance &appearance,
 		   unsigned appearanceGeneration, float fade, FaceLayers &out) noexcept;
 
-	std::span<const int> mouthLoop() const noexcept { return mouthLoop_; }
+	const FaceHoles &holes() const noexcept { return holes_; }
 
 private:
 	const fit::FaceModel *model_ = nullptr;
 	CompositorSettings settings_;
 	fit::PosedFace source_, target_;
-	std::vector<int> mouthLoop_;
+	FaceHoles holes_;
 };
 
 } // namespace moodcam::composite

@@ -25,6 +25,14 @@ constexpr GLint kCoarseBlendUnit = 4; // R_l+1
 
 constexpr int kFloatsPerVertex = 14; // target P, n, source P, n (3 each), uv (2)
 constexpr int kFloatsPerFanVertex = 4; // target xy, source xy
+
+std::array<std::size_t, kMaxHoles> holeSizes(const FaceLayers &layers) noexcept
+{
+	std::array<std::size_t, kMaxHoles> sizes {};
+	for (int h = 0; h < kMaxHoles; ++h)
+		sizes[h] = layers.holes[h].size();
+	return sizes;
+}
 // The CPU rasterizer skips triangles at or behind this depth; vertices there take no part in
 // the depth range or the sampled window either.
 constexpr float kNearZ = 1e-3f;
@@ -545,7 +553,7 @@ bool GlesCompositor::prepareTopology(const FaceLayers &layers) noexcept
 	Topology &t = topology_;
 	if (t.triangles == layers.triangles.data() && t.triangleCount == layers.triangles.size() &&
 	    t.triangleUvs == layers.triangleUvs.data() && t.triangleUvCount == layers.triangleUvs.size() &&
-	    t.uvCount == layers.uvs.size() && t.vertexCount == layers.targetPositions.size() && t.mouthLoopSize == layers.mouthLoop.size())
+	    t.uvCount == layers.uvs.size() && t.vertexCount == layers.targetPositions.size() && holeSizes(layers) == t.holeSizes)
 		return true;
 
 	// A new model: its GL vertex list, once. The only allocation compose() makes.
@@ -557,7 +565,13 @@ bool GlesCompositor::prepareTopology(const FaceLayers &layers) noexcept
 		next.triangleUvCount = layers.triangleUvs.size();
 		next.uvCount = layers.uvs.size();
 		next.vertexCount = layers.targetPositions.size();
-		next.mouthLoopSize = layers.mouthLoop.size();
+		next.holeSizes = holeSizes(layers);
+		GLint fanVertices = 0;
+		for (int h = 0; h < kMaxHoles; ++h) {
+			next.fanFirst[h] = fanVertices;
+			next.fanCount[h] = next.holeSizes[h] >= 3 ? static_cast<GLsizei>(next.holeSizes[h] + 2) : 0;
+			fanVertices += next.fanCount[h];
+		}
 		// As the rasterizer: UVs only when every triangle has its UV triangle; triangles that
 		// index outside the vertices are not drawn, a UV outside the UVs reads (0, 0).
 		const bool haveUvs = !layers.uvs.empty() && layers.triangleUvs.size() == layers.triangles.size();
@@ -585,7 +599,7 @@ bool GlesCompositor::prepareTopology(const FaceLayers &layers) noexcept
 			}
 		}
 		vertexData_.assign(next.vertex.size() * kFloatsPerVertex, 0.0f);
-		fanData_.assign((next.mouthLoopSize + 2) * kFloatsPerFanVertex, 0.0f);
+		fanData_.assign(static_cast<std::size_t>(std::max(fanVertices, 1)) * kFloatsPerFanVertex, 0.0f);
 		next.indexCount = static_cast<GLsizei>(indices.size());
 
 		glBindVertexArray(faceVao_);
@@ -693,9 +707,11 @@ PixelRect GlesCompositor::gatherVertices(const FaceLayers &layers) noexcept
 		}
 	}
 
-	// The fan (c, m_0, m_1, ..., m_n−1, m_0): target in region pixels, source in frame pixels.
-	const std::span<const int> loop = layers.mouthLoop;
-	if (loop.size() >= 3) {
+	// Each hole's fan (c, m_0, m_1, ..., m_n−1, m_0): target in region pixels, source in frame pixels.
+	for (int h = 0; h < kMaxHoles; ++h) {
+		const std::span<const int> loop = layers.holes[h];
+		if (topology_.fanCount[h] == 0)
+			continue;
 		Eigen::Vector3f targetCentre = Eigen::Vector3f::Zero(), sourceCentre = Eigen::Vector3f::Zero();
 		for (int v : loop) {
 			targetCentre += layers.targetPositions[v];
@@ -703,7 +719,7 @@ PixelRect GlesCompositor::gatherVertices(const FaceLayers &layers) noexcept
 		}
 		targetCentre /= static_cast<float>(loop.size());
 		sourceCentre /= static_cast<float>(loop.size());
-		float *fan = fanData_.data();
+		float *fan = fanData_.data() + static_cast<std::size_t>(topology_.fanFirst[h]) * kFloatsPerFanVertex;
 		const float rx = static_cast<float>(r.x), ry = static_cast<float>(r.y);
 		project(camera, rx, ry, targetCentre, fan);
 		project(camera, 0.0f, 0.0f, sourceCentre, fan + 2);
@@ -796,9 +812,9 @@ void GlesCompositor::drawLayers(const FaceLayers &layers, const PixelRect &windo
 		glDrawElements(GL_TRIANGLES, topology_.indexCount, GL_UNSIGNED_INT, nullptr);
 	}
 
-	// The mouth behind the face: every fan fragment lies at depth ¾, behind all of the face's
+	// The holes behind the face: every fan fragment lies at depth ¾, behind all of the face's
 	// (0..½), and LESS keeps the first fan triangle where two overlap, as the CPU loop does.
-	if (layers.mouthLoop.size() >= 3) {
+	if (topology_.fanFirst.back() + topology_.fanCount.back() > 0) {
 		glUseProgram(fan_.id);
 		glUniform2f(fan_.viewportPx, static_cast<float>(r.width), static_cast<float>(r.height));
 		glUniform4fv(fan_.sampleBounds, 1, bounds);
@@ -807,7 +823,9 @@ void GlesCompositor::drawLayers(const FaceLayers &layers, const PixelRect &windo
 		glBindVertexArray(fanVao_);
 		glBindBuffer(GL_ARRAY_BUFFER, fanVertices_);
 		glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(fanData_.size() * sizeof(float)), fanData_.data());
-		glDrawArrays(GL_TRIANGLE_FAN, 0, static_cast<GLsizei>(layers.mouthLoop.size() + 2));
+		for (int h = 0; h < kMaxHoles; ++h)
+			if (topology_.fanCount[h] > 0)
+				glDrawArrays(GL_TRIANGLE_FAN, topology_.fanFirst[h], topology_.fanCount[h]);
 	}
 	glDepthRangef(0.0f, 1.0f);
 	glDisable(GL_DEPTH_TEST);
@@ -898,11 +916,12 @@ bool GlesCompositor::compose(const FaceLayers &layers, ImageView frame) noexcept
 		error_.set("GLES compositor: target and source meshes need one position and normal per vertex each");
 		return false;
 	}
-	for (int v : layers.mouthLoop)
-		if (v < 0 || static_cast<std::size_t>(v) >= vertices) {
-			error_.set("GLES compositor: mouth loop vertex %d outside the mesh's %zu", v, vertices);
-			return false;
-		}
+	for (const std::span<const int> loop : layers.holes)
+		for (int v : loop)
+			if (v < 0 || static_cast<std::size_t>(v) >= vertices) {
+				error_.set("GLES compositor: hole loop vertex %d outside the mesh's %zu", v, vertices);
+				return false;
+			}
 	if (!context_->makeCurrent()) {
 		error_.set("GLES compositor: eglMakeCurrent: %s", eglErrorName(eglGetError()));
 		return false;

@@ -66,7 +66,11 @@ private:
 		const render::Triangle *triangles = nullptr;
 		std::size_t triangleCount = 0;
 		const render::Triangle *triangleUvs = nullptr;
-		std::size_t triangleUvCount = 0, uvCount = 0, vertexCount = 0, mouthLoopSize = 0;
+		std::size_t triangleUvCount = 0, uvCount = 0, vertexCount = 0;
+		std::array<std::size_t, kMaxHoles> holeSizes {};
+		// Each hole's fan in fanData_: first vertex and count (c, m_0 .. m_n−1, m_0), 0: no fan.
+		std::array<GLint, kMaxHoles> fanFirst {};
+		std::array<GLsizei, kMaxHoles> fanCount {};
 		std::vector<int> vertex, uv; // per GL vertex: model vertex, UV index (-1: uv (0, 0))
 		GLsizei indexCount = 0;
 	};
@@ -97,7 +101,7 @@ private:
 
 	Topology topology_;
 	std::vector<float> vertexData_; // per GL vertex: target P, n, source P, n, uv (14 floats)
-	std::vector<float> fanData_; // per fan vertex: target xy (region px), source xy (frame px)
+	std::vector<float> fanData_; // per fan vertex: target xy (region px), source xy (frame px); hole after hole
 	std::vector<std::uint8_t> readback_; // RGBA of the region, frame-sized
 	int albedoSize_ = 0;
 	const fit::Appearance *appearance_ = nullptr;

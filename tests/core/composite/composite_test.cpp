@@ -53,34 +53,69 @@ fit::Appearance flatAppearance()
 	return a;
 }
 
-TEST(MouthLoop, IsAClosedBoundaryLoopAroundTheLips)
+// Each hole: a closed loop of boundary edges, no vertex twice, around the mean of its landmarks.
+void expectLoopAround(const fit::FaceModel &model, const std::vector<int> &l, int firstLandmark, int lastLandmark)
 {
-	const auto model = loadModel();
-	REQUIRE_MODEL(model);
-	auto loop = findMouthLoop(*model);
-	ASSERT_TRUE(loop) << loop.status().message();
-	const std::vector<int> &l = loop.value();
 	ASSERT_GE(l.size(), 20u);
 	EXPECT_EQ(std::set<int>(l.begin(), l.end()).size(), l.size()) << "no vertex twice";
 	// Consecutive vertices (and last → first) share an edge that only one triangle uses.
 	std::map<std::pair<int, int>, int> uses;
-	for (const render::Triangle &t : model->triangles)
+	for (const render::Triangle &t : model.triangles)
 		for (int k = 0; k < 3; ++k)
 			++uses[{ std::min(t[k], t[(k + 1) % 3]), std::max(t[k], t[(k + 1) % 3]) }];
 	for (std::size_t k = 0; k < l.size(); ++k) {
 		const int a = l[k], b = l[(k + 1) % l.size()];
 		EXPECT_EQ(uses[std::make_pair(std::min(a, b), std::max(a, b))], 1) << "edge " << a << "-" << b;
 	}
-	// It surrounds the inner lip landmarks: their mean is within the loop's extent.
-	Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e9f), hi = -lo, lips = Eigen::Vector3f::Zero();
+	// It surrounds the landmarks: their mean is within the loop's extent.
+	Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e9f), hi = -lo, mean = Eigen::Vector3f::Zero();
 	for (int v : l)
-		lo = lo.cwiseMin(model->neutral[v]), hi = hi.cwiseMax(model->neutral[v]);
-	for (int i = 60; i <= 67; ++i)
-		lips += model->neutral[model->landmarkVertices[i]] / 8.0f;
-	EXPECT_GT(lips.x(), lo.x());
-	EXPECT_LT(lips.x(), hi.x());
-	EXPECT_GT(lips.y(), lo.y() - 0.5f);
-	EXPECT_LT(lips.y(), hi.y() + 0.5f);
+		lo = lo.cwiseMin(model.neutral[v]), hi = hi.cwiseMax(model.neutral[v]);
+	for (int i = firstLandmark; i <= lastLandmark; ++i)
+		mean += model.neutral[model.landmarkVertices[i]] / static_cast<float>(lastLandmark - firstLandmark + 1);
+	EXPECT_GT(mean.x(), lo.x());
+	EXPECT_LT(mean.x(), hi.x());
+	EXPECT_GT(mean.y(), lo.y() - 0.5f);
+	EXPECT_LT(mean.y(), hi.y() + 0.5f);
+}
+
+TEST(FaceHoles, AreClosedBoundaryLoopsAroundTheLipsAndEachEye)
+{
+	const auto model = loadModel();
+	REQUIRE_MODEL(model);
+	auto holes = findFaceHoles(*model);
+	ASSERT_TRUE(holes) << holes.status().message();
+	expectLoopAround(*model, holes->mouth, 60, 67);
+	expectLoopAround(*model, holes->rightEye, 36, 41);
+	expectLoopAround(*model, holes->leftEye, 42, 47);
+	std::set<int> all(holes->mouth.begin(), holes->mouth.end());
+	all.insert(holes->rightEye.begin(), holes->rightEye.end());
+	all.insert(holes->leftEye.begin(), holes->leftEye.end());
+	EXPECT_EQ(all.size(), holes->mouth.size() + holes->rightEye.size() + holes->leftEye.size()) << "three different loops";
+}
+
+TEST(FaceHoles, AMeshWithoutEyeOpeningsHasOnlyTheMouth)
+{
+	auto model = loadModel();
+	REQUIRE_MODEL(model);
+	auto holes = findFaceHoles(*model);
+	ASSERT_TRUE(holes) << holes.status().message();
+	// Close both eyes with a fan of triangles over each loop: they stop being boundaries.
+	fit::FaceModel closed = *model;
+	for (const std::vector<int> *eye : { &holes->rightEye, &holes->leftEye })
+		for (std::size_t k = 1; k + 1 < eye->size(); ++k)
+			closed.triangles.push_back({ (*eye)[0], (*eye)[k], (*eye)[k + 1] });
+	auto without = findFaceHoles(closed);
+	ASSERT_TRUE(without) << without.status().message();
+	EXPECT_EQ(without->mouth, holes->mouth);
+	EXPECT_TRUE(without->rightEye.empty());
+	EXPECT_TRUE(without->leftEye.empty());
+	// And without the mouth opening there is nothing to warp the mouth into: refused, named.
+	for (std::size_t k = 1; k + 1 < holes->mouth.size(); ++k)
+		closed.triangles.push_back({ holes->mouth[0], holes->mouth[k], holes->mouth[k + 1] });
+	auto none = findFaceHoles(closed);
+	ASSERT_FALSE(none);
+	EXPECT_NE(none.status().message().find("mouth"), std::string::npos) << none.status().message();
 }
 
 TEST(AlignedRegion, GrowsAlignsAndStaysInsideTheFrame)

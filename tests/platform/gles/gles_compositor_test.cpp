@@ -247,10 +247,14 @@ TEST_F(GlesCompositorTest, AgreesWithTheCpuReference)
 		std::vector<std::pair<const char *, float>> source, target;
 	};
 	const std::vector<Case> cases = {
-		{ "640x480 frontal, smile and open jaw",
+		{ "640x480 frontal, smile, open jaw, wide eyes",
 		  { 640, 480, 0.0f, 0.0f, 0.0f, { 0.5f, 1.0f, 50.0f }, 1000.0f },
 		  { { "jawOpen", 0.15f } },
-		  { { "mouthSmile_L", 0.8f }, { "mouthSmile_R", 0.8f }, { "jawOpen", 0.45f } } },
+		  { { "mouthSmile_L", 0.8f },
+		    { "mouthSmile_R", 0.8f },
+		    { "jawOpen", 0.45f },
+		    { "eyeWide_L", 0.8f },
+		    { "eyeWide_R", 0.8f } } },
 		{ "640x480 turned, jaw closing",
 		  { 640, 480, 22.0f, -8.0f, 5.0f, { -2.0f, 0.0f, 52.0f }, 1000.0f },
 		  { { "jawOpen", 0.5f }, { "mouthFunnel", 0.3f } },
@@ -259,10 +263,14 @@ TEST_F(GlesCompositorTest, AgreesWithTheCpuReference)
 		  { 1280, 720, -5.0f, 4.0f, 0.0f, { 3.0f, -2.0f, 48.0f }, 1000.0f },
 		  {},
 		  { { "mouthSmile_L", 0.8f }, { "mouthSmile_R", 0.8f }, { "jawOpen", 0.25f } } },
-		{ "1280x720 at the frame's edge, frown",
+		{ "1280x720 at the frame's edge, frown, squint",
 		  { 1280, 720, -30.0f, 10.0f, -8.0f, { 25.0f, 9.5f, 55.0f }, 1100.0f },
 		  { { "mouthSmile_R", 0.5f } },
-		  { { "mouthFrown_L", 0.7f }, { "mouthFrown_R", 0.7f }, { "jawOpen", 0.35f } } },
+		  { { "mouthFrown_L", 0.7f },
+		    { "mouthFrown_R", 0.7f },
+		    { "jawOpen", 0.35f },
+		    { "eyeSquint_L", 0.6f },
+		    { "eyeSquint_R", 0.6f } } },
 	};
 	for (const Case &c : cases) {
 		SCOPED_TRACE(c.name);

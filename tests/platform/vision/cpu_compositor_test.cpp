@@ -1,5 +1,6 @@
 // The CPU reference compositor: the Laplacian blend reconstructs what it should, the face layer
-// reproduces the frame when nothing changes, and nothing outside the region is touched.
+// reproduces the frame when nothing changes, nothing outside the region is touched, and the eye
+// openings follow the new lids.
 #include "core/composite/face_layers.hpp"
 #include "core/nn/model_file.hpp"
 #include "core/render/spherical_harmonics.hpp"
@@ -8,6 +9,7 @@
 #include "tests/support/cv_images.hpp"
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <gtest/gtest.h>
 
@@ -176,6 +178,62 @@ TEST(CpuCompositor, RefusesAFrameOfTheWrongSizeAndARegionOutsideIt)
 	cv::Mat out = s.frame.clone();
 	EXPECT_FALSE(compositor->compose(layers, moodcam::test::bgrView(out)));
 	EXPECT_EQ(maxAbsDiff(out, s.frame), 0.0);
+}
+
+// The eye openings are warped like the mouth: with the lids opened wider (eyeWide), the whole new
+// opening shows the source eye, stretched, not the source's lid skin where the lid has moved away.
+// The source eye interiors are painted one flat colour so that "shows the eye" is measurable.
+TEST(CpuCompositor, AWiderEyeShowsTheSourceEyeStretchedToTheNewLids)
+{
+	Scene s;
+	if (!makeScene(s))
+		GTEST_SKIP() << "no face model at " << kFaceModel;
+	s.transform.translation = Eigen::Vector3f(0.0f, 1.0f, 32.0f); // close: the lids move by pixels
+	const FaceHoles &holes = s.builder.holes();
+	ASSERT_FALSE(holes.rightEye.empty());
+	ASSERT_FALSE(holes.leftEye.empty());
+	const cv::Vec3b eye(255, 0, 255);
+	const auto polygon = [](const FaceLayers &l, std::span<const Eigen::Vector3f> positions, const std::vector<int> &loop) {
+		std::vector<cv::Point> points;
+		for (int v : loop) {
+			const Eigen::Vector3f &p = positions[v];
+			points.emplace_back(static_cast<int>(std::lround(l.camera.focalPx * p.x() / p.z() + l.camera.cx)),
+					    static_cast<int>(std::lround(l.camera.focalPx * p.y() / p.z() + l.camera.cy)));
+		}
+		return points;
+	};
+	s.transform.expression(s.model->expressionIndex("eyeWide_L")) = 1.0f;
+	s.transform.expression(s.model->expressionIndex("eyeWide_R")) = 1.0f;
+	FaceLayers layers;
+	ASSERT_TRUE(s.builder.build(fit::IdentityVector::Zero(), s.transform, s.appearance, 1, 1.0f, layers));
+	for (const std::vector<int> *loop : { &holes.rightEye, &holes.leftEye })
+		cv::fillPoly(s.frame, std::vector<std::vector<cv::Point>> { polygon(layers, layers.sourcePositions, *loop) }, eye);
+	auto compositor = makeCpuCompositor();
+	ASSERT_TRUE(compositor->configure({ kW, kH, 5 }).isOk());
+	cv::Mat out = s.frame.clone();
+	ASSERT_TRUE(compositor->compose(layers, moodcam::test::bgrView(out))) << compositor->lastError();
+	for (const std::vector<int> *loop : { &holes.rightEye, &holes.leftEye }) {
+		cv::Mat wide(kH, kW, CV_8U, cv::Scalar(0)), narrow(kH, kW, CV_8U, cv::Scalar(0));
+		cv::fillPoly(wide, std::vector<std::vector<cv::Point>> { polygon(layers, layers.targetPositions, *loop) }, 255);
+		cv::fillPoly(narrow, std::vector<std::vector<cv::Point>> { polygon(layers, layers.sourcePositions, *loop) }, 255);
+		cv::erode(wide, wide, cv::Mat::ones(5, 5, CV_8U)); // off the lid's edge, where the blend mixes
+		cv::Mat opened = wide & ~narrow; // where the lid was and the eye now shows
+		const int openedPixels = cv::countNonZero(opened), inside = cv::countNonZero(wide);
+		ASSERT_GT(openedPixels, 20) << "eyeWide opens the lids by a few pixels at this distance";
+		int eyeLike = 0, openedEyeLike = 0;
+		for (int y = 0; y < kH; ++y)
+			for (int x = 0; x < kW; ++x) {
+				if (!wide.at<uchar>(y, x))
+					continue;
+				const bool isEye = cv::norm(cv::Vec3i(out.at<cv::Vec3b>(y, x)) - cv::Vec3i(eye), cv::NORM_INF) <= 24;
+				eyeLike += isEye;
+				openedEyeLike += isEye && opened.at<uchar>(y, x);
+			}
+		std::printf("eye opening: %d px inside, %d newly open; eye colour on %.1f %% of it, %.1f %% of the newly open\n", inside,
+			    openedPixels, 100.0 * eyeLike / inside, 100.0 * openedEyeLike / openedPixels);
+		EXPECT_GE(eyeLike, 0.95 * inside);
+		EXPECT_GE(openedEyeLike, 0.95 * openedPixels);
+	}
 }
 
 } // namespace
