@@ -32,6 +32,14 @@ if(CMAKE_CROSSCOMPILING)
   set(MOODCAM_CHILD_ENV "MOODCAM_EXEC_WRAPPER=${PROJECT_SOURCE_DIR}/toolchains/qemu-aarch64.sh")
 endif()
 
+# Statistical acceptance runs and the offline host tools' tests (trainer, demo clip): built and
+# run in the native Release build only. Under the sanitizers they would take many minutes for
+# code that never runs on the box, and a cross build cannot run them at all.
+set(MOODCAM_RELEASE_HOST_TESTS OFF)
+if(NOT CMAKE_CROSSCOMPILING AND NOT MOODCAM_SANITIZE)
+  set(MOODCAM_RELEASE_HOST_TESTS ON)
+endif()
+
 add_library(moodcam_test_support STATIC support/run_process.cpp support/temp_dir.cpp)
 # Replaces the global operator new (counting): only for the binaries that assert "allocates nothing".
 add_library(moodcam_alloc_counter STATIC support/alloc_counter.cpp)
@@ -120,12 +128,12 @@ if(TARGET moodcam-models)
 endif()
 
 # The expression-mapping training tools: data, trainer, CLI. Host tools: not run under qemu.
-moodcam_test(tools_train_test
-  SOURCES tools/train/expression_data_test.cpp tools/train/cyclegan_test.cpp
-  LIBS moodcam_train
-  LABEL host
-  TIMEOUT 300)
-if(NOT CMAKE_CROSSCOMPILING)
+if(MOODCAM_RELEASE_HOST_TESTS)
+  moodcam_test(tools_train_test
+    SOURCES tools/train/expression_data_test.cpp tools/train/cyclegan_test.cpp
+    LIBS moodcam_train
+    LABEL host
+    TIMEOUT 300)
   moodcam_test(moodcam_train_cli_test
     SOURCES tools/train/moodcam_train_cli_test.cpp
     LIBS moodcam_test_support moodcam_train
@@ -135,23 +143,27 @@ if(NOT CMAKE_CROSSCOMPILING)
 endif()
 
 # The shipped expression maps against the linear baseline on held-out synthetic speech.
-moodcam_test(expression_mapping_acceptance_test
-  SOURCES tools/train/expression_mapping_acceptance_test.cpp
-  LIBS moodcam_train
-  LABEL host
-  TIMEOUT 300)
-if(TARGET moodcam-models)
-  add_dependencies(expression_mapping_acceptance_test moodcam-models)
+if(MOODCAM_RELEASE_HOST_TESTS)
+  moodcam_test(expression_mapping_acceptance_test
+    SOURCES tools/train/expression_mapping_acceptance_test.cpp
+    LIBS moodcam_train
+    LABEL host
+    TIMEOUT 300)
+  if(TARGET moodcam-models)
+    add_dependencies(expression_mapping_acceptance_test moodcam-models)
+  endif()
 endif()
 
 # The statistical acceptance run of the fit (Release, this machine): 100 synthetic people.
-moodcam_test(face_fit_acceptance_test
-  SOURCES core/fit/face_fit_acceptance_test.cpp
-  LIBS moodcam_core moodcam_synthetic_face
-  LABEL host
-  TIMEOUT 900)
-if(TARGET moodcam-models)
-  add_dependencies(face_fit_acceptance_test moodcam-models)
+if(MOODCAM_RELEASE_HOST_TESTS)
+  moodcam_test(face_fit_acceptance_test
+    SOURCES core/fit/face_fit_acceptance_test.cpp
+    LIBS moodcam_core moodcam_synthetic_face
+    LABEL host
+    TIMEOUT 900)
+  if(TARGET moodcam-models)
+    add_dependencies(face_fit_acceptance_test moodcam-models)
+  endif()
 endif()
 
 moodcam_test(one_euro_filter_test
@@ -278,26 +290,30 @@ moodcam_test(frame_loop_alloc_test
   LABEL qemu)
 
 # The transform end to end on the demo clip (firmware binary + landmark stage on its output).
-moodcam_test(composite_acceptance_test
-  SOURCES firmware/composite_acceptance_test.cpp
-  LIBS moodcam_firmware moodcam_test_support ${OpenCV_LIBS}
-  LABEL host
-  TIMEOUT 600)
-target_include_directories(composite_acceptance_test PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_compile_definitions(composite_acceptance_test PRIVATE MOODCAM_DEMO_CLIP="${MOODCAM_DEMO_CLIP}")
-add_dependencies(composite_acceptance_test moodcam)
-if(TARGET moodcam-demo-input)
-  add_dependencies(composite_acceptance_test moodcam-demo-input)
+if(MOODCAM_RELEASE_HOST_TESTS)
+  moodcam_test(composite_acceptance_test
+    SOURCES firmware/composite_acceptance_test.cpp
+    LIBS moodcam_firmware moodcam_test_support ${OpenCV_LIBS}
+    LABEL host
+    TIMEOUT 600)
+  target_include_directories(composite_acceptance_test PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_compile_definitions(composite_acceptance_test PRIVATE MOODCAM_DEMO_CLIP="${MOODCAM_DEMO_CLIP}")
+  add_dependencies(composite_acceptance_test moodcam)
+  if(TARGET moodcam-demo-input)
+    add_dependencies(composite_acceptance_test moodcam-demo-input)
+  endif()
 endif()
 
-if(TARGET moodcam-demo-clip)
-  moodcam_test(demo_clip_test
-    SOURCES tools/demo_clip_test.cpp
-    LIBS moodcam_test_support ${OpenCV_LIBS} opencv_video
-    LABEL host
-    TIMEOUT 300)
-  target_include_directories(demo_clip_test PRIVATE ${OpenCV_INCLUDE_DIRS})
-  add_dependencies(demo_clip_test moodcam-demo-clip)
+if(MOODCAM_RELEASE_HOST_TESTS)
+  if(TARGET moodcam-demo-clip)
+    moodcam_test(demo_clip_test
+      SOURCES tools/demo_clip_test.cpp
+      LIBS moodcam_test_support ${OpenCV_LIBS} opencv_video
+      LABEL host
+      TIMEOUT 300)
+    target_include_directories(demo_clip_test PRIVATE ${OpenCV_INCLUDE_DIRS})
+    add_dependencies(demo_clip_test moodcam-demo-clip)
+  endif()
 endif()
 
 moodcam_test(moodcam_cli_test

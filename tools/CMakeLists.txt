@@ -35,8 +35,9 @@ add_library(moodcam_synthetic_face STATIC synth/synthetic_face.cpp)
 target_link_libraries(moodcam_synthetic_face PUBLIC moodcam_core)
 
 # Expression-mapping training: the synthetic speech + emotion data, the CycleGAN trainer, a domain
-# classifier that judges the mappings, and plots.
-add_library(moodcam_train STATIC train/expression_data.cpp train/cyclegan.cpp train/domain_classifier.cpp train/line_plot.cpp
+# classifier that judges the mappings, and plots. Built only where something uses it (not by
+# default: the sanitizer build has no user of it).
+add_library(moodcam_train STATIC EXCLUDE_FROM_ALL train/expression_data.cpp train/cyclegan.cpp train/domain_classifier.cpp train/line_plot.cpp
             train/mapping_evaluation.cpp)
 target_link_libraries(moodcam_train PUBLIC moodcam_core ${OpenCV_LIBS})
 target_include_directories(moodcam_train PUBLIC ${OpenCV_INCLUDE_DIRS})
@@ -63,28 +64,28 @@ add_executable(moodcam-health health/moodcam_health.cpp)
 target_link_libraries(moodcam-health PRIVATE moodcam_health_check moodcam_firmware)
 install(TARGETS moodcam-health RUNTIME DESTINATION bin)
 
-if(NOT CMAKE_CROSSCOMPILING)
+# Host-only tools (the converters, the trainer, the demo clip maker) and the files they make: in
+# the native Release build; the cross and sanitizer builds use its files.
+if(MOODCAM_MAKES_ASSETS)
   find_package(nlohmann_json 3 REQUIRED)
   add_executable(moodcam-convert-landmarks convert/convert_landmarks.cpp)
   target_link_libraries(moodcam-convert-landmarks PRIVATE moodcam_core moodcam_platform_vision nlohmann_json::nlohmann_json ${OpenCV_LIBS})
   target_include_directories(moodcam-convert-landmarks PRIVATE ${OpenCV_INCLUDE_DIRS})
 
-  if(MOODCAM_MAKES_ASSETS)
-    add_custom_command(
-      OUTPUT ${MOODCAM_MODEL_DIR}/landmarks.mcm
-      COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_MODEL_DIR}
-      COMMAND moodcam-convert-landmarks
-        --manifest ${MOODCAM_FACE_API_DIR}/face_landmark_68_model-weights_manifest.json
-        --weights ${MOODCAM_FACE_API_DIR}/face_landmark_68_model.bin
-        --detector ${MOODCAM_DETECTOR}
-        --out ${MOODCAM_MODEL_DIR}/landmarks.mcm
-        ${MOODCAM_CALIBRATION_PHOTOS}
-      DEPENDS moodcam-convert-landmarks
-        ${MOODCAM_FACE_API_DIR}/face_landmark_68_model-weights_manifest.json ${MOODCAM_FACE_API_DIR}/face_landmark_68_model.bin
-        ${MOODCAM_CALIBRATION_PHOTOS}
-      COMMENT "Converting the face-api landmark model"
-      VERBATIM)
-  endif()
+  add_custom_command(
+    OUTPUT ${MOODCAM_MODEL_DIR}/landmarks.mcm
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_MODEL_DIR}
+    COMMAND moodcam-convert-landmarks
+      --manifest ${MOODCAM_FACE_API_DIR}/face_landmark_68_model-weights_manifest.json
+      --weights ${MOODCAM_FACE_API_DIR}/face_landmark_68_model.bin
+      --detector ${MOODCAM_DETECTOR}
+      --out ${MOODCAM_MODEL_DIR}/landmarks.mcm
+      ${MOODCAM_CALIBRATION_PHOTOS}
+    DEPENDS moodcam-convert-landmarks
+      ${MOODCAM_FACE_API_DIR}/face_landmark_68_model-weights_manifest.json ${MOODCAM_FACE_API_DIR}/face_landmark_68_model.bin
+      ${MOODCAM_CALIBRATION_PHOTOS}
+    COMMENT "Converting the face-api landmark model"
+    VERBATIM)
 
   # The 3D face model (ICT Face Model Light from ../shared/assets) → face_model.mcm.
   set(MOODCAM_FACE_MODEL_SOURCE "${PROJECT_SOURCE_DIR}/../shared/assets/ict-face-model-light" CACHE PATH "ICT Face Model folder")
@@ -92,15 +93,13 @@ if(NOT CMAKE_CROSSCOMPILING)
   target_link_libraries(moodcam-import-face PRIVATE moodcam_core nlohmann_json::nlohmann_json)
   file(GLOB MOODCAM_FACE_MODEL_FILES CONFIGURE_DEPENDS ${MOODCAM_FACE_MODEL_SOURCE}/*.obj ${MOODCAM_FACE_MODEL_SOURCE}/*.json
        ${MOODCAM_FACE_MODEL_SOURCE}/expressions/*.obj ${MOODCAM_FACE_MODEL_SOURCE}/identities/*.obj)
-  if(MOODCAM_MAKES_ASSETS)
-    add_custom_command(
-      OUTPUT ${MOODCAM_MODEL_DIR}/face_model.mcm
-      COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_MODEL_DIR}
-      COMMAND moodcam-import-face --model ${MOODCAM_FACE_MODEL_SOURCE} --out ${MOODCAM_MODEL_DIR}/face_model.mcm
-      DEPENDS moodcam-import-face ${MOODCAM_FACE_MODEL_FILES}
-      COMMENT "Importing the ICT face model"
-      VERBATIM)
-  endif()
+  add_custom_command(
+    OUTPUT ${MOODCAM_MODEL_DIR}/face_model.mcm
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_MODEL_DIR}
+    COMMAND moodcam-import-face --model ${MOODCAM_FACE_MODEL_SOURCE} --out ${MOODCAM_MODEL_DIR}/face_model.mcm
+    DEPENDS moodcam-import-face ${MOODCAM_FACE_MODEL_FILES}
+    COMMENT "Importing the ICT face model"
+    VERBATIM)
   # moodcam-train: the expression mappings (the shipped models/expression_maps.mcm comes from it,
   # see the README for the command).
   add_executable(moodcam-train train/moodcam_train.cpp)
@@ -109,17 +108,15 @@ if(NOT CMAKE_CROSSCOMPILING)
   target_link_libraries(moodcam-mapping-report PRIVATE moodcam_train)
 
   # The expression maps are trained offline (moodcam-train, see the README) and committed.
-  if(MOODCAM_MAKES_ASSETS)
-    add_custom_command(
-      OUTPUT ${MOODCAM_MODEL_DIR}/expression_maps.mcm
-      COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_MODEL_DIR}
-      COMMAND ${CMAKE_COMMAND} -E copy ${PROJECT_SOURCE_DIR}/models/expression_maps.mcm ${MOODCAM_MODEL_DIR}/expression_maps.mcm
-      DEPENDS ${PROJECT_SOURCE_DIR}/models/expression_maps.mcm
-      COMMENT "Copying the trained expression maps"
-      VERBATIM)
-    add_custom_target(moodcam-models ALL DEPENDS ${MOODCAM_MODEL_DIR}/landmarks.mcm ${MOODCAM_MODEL_DIR}/face_model.mcm
-                                                 ${MOODCAM_MODEL_DIR}/expression_maps.mcm)
-  endif()
+  add_custom_command(
+    OUTPUT ${MOODCAM_MODEL_DIR}/expression_maps.mcm
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_MODEL_DIR}
+    COMMAND ${CMAKE_COMMAND} -E copy ${PROJECT_SOURCE_DIR}/models/expression_maps.mcm ${MOODCAM_MODEL_DIR}/expression_maps.mcm
+    DEPENDS ${PROJECT_SOURCE_DIR}/models/expression_maps.mcm
+    COMMENT "Copying the trained expression maps"
+    VERBATIM)
+  add_custom_target(moodcam-models ALL DEPENDS ${MOODCAM_MODEL_DIR}/landmarks.mcm ${MOODCAM_MODEL_DIR}/face_model.mcm
+                                               ${MOODCAM_MODEL_DIR}/expression_maps.mcm)
 
   # moodcam-demo-clip: the demo photo made to talk (the compositor re-renders a speech sequence), with a truth CSV.
   add_executable(moodcam-demo-clip synth/moodcam_demo_clip.cpp)
@@ -127,17 +124,15 @@ if(NOT CMAKE_CROSSCOMPILING)
   target_include_directories(moodcam-demo-clip PRIVATE ${OpenCV_INCLUDE_DIRS})
 
   # The demo input: the astronaut photo talking (fit, scripted speech, re-rendered), with its truth.
-  if(MOODCAM_MAKES_ASSETS)
-    add_custom_command(
-      OUTPUT ${MOODCAM_DEMO_CLIP} ${MOODCAM_DEMO_TRUTH}
-      COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_DEMO_DIR}
-      COMMAND moodcam-demo-clip --photo ${MOODCAM_ASSET_DIR}/astronaut.png --model-dir ${MOODCAM_MODEL_DIR}
-        --detector ${MOODCAM_DETECTOR} --out ${MOODCAM_DEMO_CLIP} --truth ${MOODCAM_DEMO_TRUTH} --frames 150 --seed 1
-      DEPENDS moodcam-demo-clip ${MOODCAM_ASSET_DIR}/astronaut.png ${MOODCAM_MODEL_DIR}/landmarks.mcm ${MOODCAM_MODEL_DIR}/face_model.mcm
-      COMMENT "Making the talking demo clip"
-      VERBATIM)
-    add_custom_target(moodcam-demo-input ALL DEPENDS ${MOODCAM_DEMO_CLIP})
-  endif()
+  add_custom_command(
+    OUTPUT ${MOODCAM_DEMO_CLIP} ${MOODCAM_DEMO_TRUTH}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_DEMO_DIR}
+    COMMAND moodcam-demo-clip --photo ${MOODCAM_ASSET_DIR}/astronaut.png --model-dir ${MOODCAM_MODEL_DIR}
+      --detector ${MOODCAM_DETECTOR} --out ${MOODCAM_DEMO_CLIP} --truth ${MOODCAM_DEMO_TRUTH} --frames 150 --seed 1
+    DEPENDS moodcam-demo-clip ${MOODCAM_ASSET_DIR}/astronaut.png ${MOODCAM_MODEL_DIR}/landmarks.mcm ${MOODCAM_MODEL_DIR}/face_model.mcm
+    COMMENT "Making the talking demo clip"
+    VERBATIM)
+  add_custom_target(moodcam-demo-input ALL DEPENDS ${MOODCAM_DEMO_CLIP})
 endif()
 
 if(MOODCAM_BUILD_BENCH)

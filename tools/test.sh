@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds and runs every test: native Release, native Debug with sanitizers, and aarch64 under qemu
-# (Pi 4 = cortex-a72 and Pi 5 = cortex-a76). Installs what it needs first (tools/setup.sh).
+# (Pi 4 = cortex-a72; the vector kernels again on Pi 5 = cortex-a76). Installs what it needs first
+# (tools/setup.sh).
 set -euo pipefail
 cd "$(dirname "$(readlink -f "${BASH_SOURCE[0]}")")/.."
 
@@ -16,9 +17,12 @@ for preset in native native-debug; do
     echo "== $preset: test"
     ctest --preset "$preset"
 done
-for cpu in cortex-a72 cortex-a76; do
-    echo "== aarch64 ($cpu under qemu): test"
-    MOODCAM_QEMU_CPU="$cpu" ctest --preset aarch64
-done
+echo "== aarch64 (cortex-a72 under qemu, the Pi 4): test"
+MOODCAM_QEMU_CPU=cortex-a72 ctest --preset aarch64
+# The Pi 5's CPU runs the same binary; what could differ there is the vector code: the colour
+# conversions and the int8 kernels with the networks on them.
+echo "== aarch64 (cortex-a76 under qemu, the Pi 5): the NEON kernels again"
+MOODCAM_QEMU_CPU=cortex-a76 ctest --preset aarch64 -R '^(ColorConvert|ReferenceKernels|KernelSelection|Mlp|Paths/|LandmarkAccuracy)'
+
 echo "== aarch64: Debian package"
 bash tests/packaging/check_deb.sh build/aarch64 arm64
