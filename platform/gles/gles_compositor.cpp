@@ -25,7 +25,11 @@ constexpr GLint kCoarseBlendUnit = 4; // R_l+1
 
 constexpr int kFloatsPerVertex = 14; // target P, n, source P, n (3 each), uv (2)
 constexpr int kFloatsPerFanVertex = 4; // target xy, source xy
+// The CPU rasterizer skips triangles at or behind this depth; vertices there take no part in
+// the depth range or the sampled window either.
+constexpr float kNearZ = 1e-3f;
 
+// The length of each hole loop (what the fans' buffer layout depends on).
 std::array<std::size_t, kMaxHoles> holeSizes(const FaceLayers &layers) noexcept
 {
 	std::array<std::size_t, kMaxHoles> sizes {};
@@ -33,9 +37,6 @@ std::array<std::size_t, kMaxHoles> holeSizes(const FaceLayers &layers) noexcept
 		sizes[h] = layers.holes[h].size();
 	return sizes;
 }
-// The CPU rasterizer skips triangles at or behind this depth; vertices there take no part in
-// the depth range or the sampled window either.
-constexpr float kNearZ = 1e-3f;
 
 const char *glErrorName(GLenum error) noexcept
 {
