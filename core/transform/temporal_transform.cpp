@@ -32,21 +32,25 @@ Status TemporalTransform::configure(const LipBasis &basis, const TemporalSetting
 				       std::to_string(kMaxWindowRadius));
 	if (!(settings.lipWeight >= 0.0f) || !std::isfinite(settings.lipWeight))
 		return invalidArgument("transform lip weight must be a finite number >= 0");
+	if (!(settings.correctionSmoothing >= 0.0f) || !std::isfinite(settings.correctionSmoothing))
+		return invalidArgument("transform correction smoothing must be a finite number >= 0");
 	if (!basis.allFinite())
 		return invalidArgument("transform lip basis holds a non-finite value");
 	settings_ = settings;
 	basis_ = basis;
 	btb_ = (basis_.transpose() * basis_).cast<double>();
-	h_ = Mat::Identity() + static_cast<double>(settings_.lipWeight) * btb_;
+	h_ = (1.0 + static_cast<double>(settings_.correctionSmoothing)) * Mat::Identity() + static_cast<double>(settings_.lipWeight) * btb_;
 	reset();
 	return Status::ok();
 }
 
 fit::BoxQpResult TemporalTransform::solve(const ExpressionVector &blended, const ExpressionVector &tracked,
-					  ExpressionVector &out) const noexcept
+					  const ExpressionVector &previousCorrection, ExpressionVector &out) const noexcept
 {
 	using Vec = Eigen::Matrix<double, fit::kNumExpressions, 1>;
-	const Vec g = blended.cast<double>() + settings_.lipWeight * (btb_ * tracked.cast<double>());
+	const double beta = settings_.correctionSmoothing;
+	const Vec g = (1.0 + beta) * blended.cast<double>() + beta * previousCorrection.cast<double>() +
+		      settings_.lipWeight * (btb_ * tracked.cast<double>());
 	Vec lo = Vec::Zero(), hi = Vec::Ones(), x = out.cast<double>();
 	for (int j = 0; j < fit::kNumExpressions; ++j)
 		if (settings_.followSource[j])
@@ -81,8 +85,9 @@ bool TemporalTransform::push(const ExpressionVector &tracked, const ExpressionVe
 	const Entry &c = ring_[centre % ring];
 	source = c.tracked;
 	out = last_;
-	solve(blended, c.tracked, out);
+	solve(blended, c.tracked, correction_, out);
 	last_ = out;
+	correction_ = out - blended;
 	return true;
 }
 

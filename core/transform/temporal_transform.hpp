@@ -7,7 +7,9 @@
 //   m [12]      their tracked displacement, B v_t (the identity and neutral shape are common to
 //               both faces, so only the expression part differs), α = 1000 cm⁻²
 //
-// As a box QP ½ xᵀHx − gᵀx: H = I + α BᵀB, g = ṽ + α BᵀB v_t, solved by projected Newton
+// plus β ‖(v* − ṽ) − c_{t−1}‖², c_{t−1} = v*_{t−1} − ṽ_{t−1} the previous frame's correction (not in
+// the paper; TemporalSettings::correctionSmoothing). As a box QP ½ xᵀHx − gᵀx:
+// H = (1 + β) I + α BᵀB, g = (1 + β) ṽ + β c_{t−1} + α BᵀB v_t, solved by projected Newton
 // (core/fit/box_qp.hpp), in double. Frame t's v* needs frame t+k: the output is k frames late.
 #pragma once
 
@@ -34,6 +36,12 @@ struct TemporalSettings {
 	// Shapes that follow the source instead of the mapping (pinned to v_t): the eyes' own
 	// movements, which an expression does not change (eyeMovementShapes()).
 	std::array<bool, fit::kNumExpressions> followSource {};
+	// β of the term β‖(v* − ṽ) − c_{t−1}‖²: the lip correction c = v* − ṽ changes smoothly from
+	// frame to frame, so the QP does not hop between shape mixes that give the same lips (the box
+	// makes it choose a different mix as the mapped face moves). The lips stay on the tracked ones
+	// (α ≫ β). 0 turns it off. 10: the output's jitter falls below the source's for every target
+	// (expression_mapping_acceptance_test).
+	float correctionSmoothing = 10.0f;
 };
 
 // Which shapes TemporalSettings::followSource should pin for this model: gaze (eyeLook*), which
@@ -46,7 +54,11 @@ class TemporalTransform
 public:
 	// Checks the settings (k in 0..kMaxWindowRadius, α ≥ 0, B finite).
 	Status configure(const LipBasis &basis, const TemporalSettings &settings);
-	void reset() noexcept { count_ = 0; }
+	void reset() noexcept
+	{
+		count_ = 0;
+		correction_.setZero();
+	}
 	int delayFrames() const noexcept { return settings_.windowRadius; }
 
 	// Adds frame t: its tracked v, mapped v_g and confidence w. Once k more frames have come,
@@ -54,7 +66,9 @@ public:
 	bool push(const ExpressionVector &tracked, const ExpressionVector &mapped, float confidence, ExpressionVector &out,
 		  ExpressionVector &source) noexcept;
 	// The QP alone for one frame: blended target ṽ, tracked v → v*. Warm-starts from out.
-	fit::BoxQpResult solve(const ExpressionVector &blended, const ExpressionVector &tracked, ExpressionVector &out) const noexcept;
+	// previousCorrection: c_{t−1} of the smoothing term (zero for a first frame).
+	fit::BoxQpResult solve(const ExpressionVector &blended, const ExpressionVector &tracked, const ExpressionVector &previousCorrection,
+			       ExpressionVector &out) const noexcept;
 
 	// ‖B (a − b)‖ per key lip vertex, cm: how far the lips of a are from those of b.
 	std::array<float, fit::kNumKeyLipVertices> lipDistance(const ExpressionVector &a, const ExpressionVector &b) const noexcept;
@@ -72,6 +86,7 @@ private:
 	std::array<Entry, 2 * kMaxWindowRadius + 1> ring_ {};
 	int count_ = 0; // frames pushed since reset
 	ExpressionVector last_ = ExpressionVector::Zero(); // warm start
+	ExpressionVector correction_ = ExpressionVector::Zero(); // c_{t−1} = v*_{t−1} − ṽ_{t−1}
 };
 
 } // namespace moodcam::transform

@@ -120,7 +120,7 @@ void lipQp(benchmark::State &state)
 	std::size_t i = 0;
 	double iterations = 0.0;
 	for (auto _ : state) {
-		iterations += t.solve(mapped[i], a->speech[i], out).iterations;
+		iterations += t.solve(mapped[i], a->speech[i], fit::ExpressionVector::Zero(), out).iterations;
 		benchmark::DoNotOptimize(out.data());
 		i = (i + 1) % mapped.size();
 	}

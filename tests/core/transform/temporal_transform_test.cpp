@@ -17,6 +17,11 @@ TEST(TemporalTransform, RefusesBadSettings)
 	s.lipWeight = -1.0f;
 	EXPECT_FALSE(t.configure(test::randomLipBasis(), s));
 	s.lipWeight = 1000.0f;
+	s.correctionSmoothing = -0.5f;
+	const Status negative = t.configure(test::randomLipBasis(), s);
+	ASSERT_FALSE(negative);
+	EXPECT_NE(negative.message().find("correction smoothing"), std::string::npos);
+	s.correctionSmoothing = 10.0f;
 	LipBasis b = test::randomLipBasis();
 	b(3, 7) = std::nanf("");
 	const Status bad = t.configure(b, s);
@@ -33,15 +38,19 @@ TEST(TemporalTransform, SolutionMeetsTheKktConditionsAndPullsTheLips)
 	using Mat = Eigen::Matrix<double, 53, 53>;
 	using Vec = Eigen::Matrix<double, 53, 1>;
 	const Eigen::Matrix<double, kLipRows, 53> b = basis.cast<double>();
-	const Mat h = Mat::Identity() + 1000.0 * b.transpose() * b;
+	const double beta = s.correctionSmoothing;
+	ASSERT_GT(beta, 0.0) << "the shipped settings smooth the correction";
+	const Mat h = (1.0 + beta) * Mat::Identity() + 1000.0 * b.transpose() * b;
 	std::mt19937 rng(9);
 	float before = 0.0f, after = 0.0f;
 	for (int trial = 0; trial < 100; ++trial) {
 		const ExpressionVector mapped = test::randomExpression(rng, 1.0f), tracked = test::randomExpression(rng);
+		const ExpressionVector previous = 0.2f * (test::randomExpression(rng) - test::randomExpression(rng));
 		ExpressionVector out = ExpressionVector::Zero();
-		const fit::BoxQpResult r = t.solve(mapped, tracked, out);
+		const fit::BoxQpResult r = t.solve(mapped, tracked, previous, out);
 		EXPECT_TRUE(r.converged) << r.iterations << " iterations";
-		const Vec g = mapped.cast<double>() + 1000.0 * b.transpose() * (b * tracked.cast<double>());
+		const Vec g = (1.0 + beta) * mapped.cast<double>() + beta * previous.cast<double>() +
+			      1000.0 * b.transpose() * (b * tracked.cast<double>());
 		const Vec x = out.cast<double>();
 		const double violation = fit::kktViolation<53, double>(h, g, Vec::Zero(), Vec::Ones(), x);
 		EXPECT_LE(violation, 1e-4 * h.diagonal().maxCoeff());
@@ -60,6 +69,7 @@ TEST(TemporalTransform, WithoutLipTermItIsTheClampedWindowMean)
 	TemporalTransform t;
 	TemporalSettings s;
 	s.lipWeight = 0.0f;
+	s.correctionSmoothing = 0.0f; // Eq. 6 alone: the clamp's correction is not carried on
 	ASSERT_TRUE(t.configure(test::randomLipBasis(), s));
 	std::mt19937 rng(2);
 	ExpressionVector m[4], v[4], out, source;
@@ -77,6 +87,39 @@ TEST(TemporalTransform, WithoutLipTermItIsTheClampedWindowMean)
 	EXPECT_LT((out - ((m[1] + 3 * m[2]) / 4).cwiseMin(1.0f)).cwiseAbs().maxCoeff(), 1e-5f);
 	t.reset();
 	EXPECT_FALSE(t.push(v[0], m[0], 1.0f, out, source));
+}
+
+// The smoothing term alone (no lips, inside the box): v* = ṽ + β/(1 + β) · c_{t−1}, and push()
+// carries each frame's correction v* − ṽ to the next, so a correction decays instead of hopping.
+TEST(TemporalTransform, CorrectionSmoothingCarriesThePreviousCorrection)
+{
+	TemporalTransform t;
+	TemporalSettings s;
+	s.windowRadius = 0;
+	s.lipWeight = 0.0f;
+	s.correctionSmoothing = 3.0f;
+	ASSERT_TRUE(t.configure(test::randomLipBasis(), s));
+	std::mt19937 rng(4);
+	const ExpressionVector m = 0.3f * ExpressionVector::Ones() + 0.2f * test::randomExpression(rng);
+	const ExpressionVector previous = 0.1f * (test::randomExpression(rng) - test::randomExpression(rng));
+	ExpressionVector out = ExpressionVector::Zero();
+	t.solve(m, test::randomExpression(rng), previous, out);
+	EXPECT_LT((out - (m + 0.75f * previous)).cwiseAbs().maxCoeff(), 1e-5f);
+
+	// A clamped frame leaves a correction (1 − 1.4 on shape 0) that fades over the next frames.
+	ExpressionVector high = m, source;
+	high(0) = 1.4f;
+	ASSERT_TRUE(t.push(m, high, 1.0f, out, source));
+	EXPECT_FLOAT_EQ(out(0), 1.0f);
+	float expected = -0.4f;
+	for (int i = 0; i < 3; ++i) {
+		ASSERT_TRUE(t.push(m, m, 1.0f, out, source));
+		expected *= 0.75f;
+		EXPECT_NEAR(out(0), m(0) + expected, 1e-5f) << "frame " << i + 1;
+	}
+	t.reset();
+	ASSERT_TRUE(t.push(m, m, 1.0f, out, source));
+	EXPECT_LT((out - m).cwiseAbs().maxCoeff(), 1e-5f) << "reset forgets the correction";
 }
 
 TEST(TemporalTransform, WindowRadiusZeroHasNoDelayAndSmoothsNothing)
@@ -103,7 +146,7 @@ TEST(TemporalTransform, PinnedShapesFollowTheSource)
 	std::mt19937 rng(6);
 	ExpressionVector out = ExpressionVector::Zero();
 	const ExpressionVector m = test::randomExpression(rng), v = test::randomExpression(rng);
-	t.solve(m, v, out);
+	t.solve(m, v, ExpressionVector::Zero(), out);
 	EXPECT_EQ(out(12), v(12));
 	EXPECT_EQ(out(13), v(13));
 	EXPECT_NE(out(14), v(14));

@@ -100,22 +100,26 @@ TEST_F(MappingAcceptance, TransformedNeutralIsSeenAsTheTargetWithTheLipsKept)
 							Expression::Neutral, target, test_);
 		const MappingScores linear =
 			scoreMapping(*mapper_, basis, temporal(), *classifier_, MappingMethod::Linear, Expression::Neutral, target, test_);
-		transform::TemporalSettings k0 = temporal();
+		transform::TemporalSettings k0 = temporal(), unsmoothed = temporal();
 		k0.windowRadius = 0;
+		unsmoothed.correctionSmoothing = 0.0f;
 		const MappingScores perFrame =
 			scoreMapping(*mapper_, basis, k0, *classifier_, MappingMethod::CycleGan, Expression::Neutral, target, test_);
-		std::printf("%-10s ours: %.1f%% target, lips %.3f mm, jitter %.5f (k = 0: %.5f) | linear: %.1f%%, %.3f mm, %.5f | "
-			    "source jitter %.5f\n",
-			    expressionName(target), 100 * ours.labelledTarget, ours.lipErrorMm, ours.jitter, perFrame.jitter,
+		const MappingScores eq6 = scoreMapping(*mapper_, basis, unsmoothed, *classifier_, MappingMethod::CycleGan,
+						       Expression::Neutral, target, test_);
+		std::printf("%-10s ours: %.1f%% target, lips %.3f mm, jitter %.5f (k = 0: %.5f, β = 0: %.5f) | linear: %.1f%%, %.3f "
+			    "mm, %.5f | source jitter %.5f\n",
+			    expressionName(target), 100 * ours.labelledTarget, ours.lipErrorMm, ours.jitter, perFrame.jitter, eq6.jitter,
 			    100 * linear.labelledTarget, linear.lipErrorMm, linear.jitter, ours.sourceJitter);
 		EXPECT_GE(ours.labelledTarget, 0.9f) << expressionName(target);
 		EXPECT_LE(ours.lipErrorMm, 1.0f) << expressionName(target);
-		// The window smooths (paper Fig. 8: lip + smoothing against lip + per-frame G). Against the
-		// source itself it does not for every target: with the user's blinks kept (pinned, the same
-		// in both) happy and surprised come out above the source (the lip correction's shape mix
-		// changes frame to frame; see the README). The mapping alone erased the blinks, which had
-		// hidden that.
+		// No more jitter than the source. The window smooths (paper Fig. 8: lip + smoothing against
+		// lip + per-frame G), and so does the correction's smoothing term: without it the lip
+		// correction's shape mix hops from frame to frame and happy and surprised come out above
+		// the source (0.0367 and 0.0330 against 0.0316).
+		EXPECT_LE(ours.jitter, ours.sourceJitter) << expressionName(target);
 		EXPECT_LT(ours.jitter, perFrame.jitter) << expressionName(target);
+		EXPECT_LT(ours.jitter, eq6.jitter) << expressionName(target);
 		EXPECT_EQ(ours.frames, 20 * 299); // every frame but the last comes out of the window
 	}
 }
@@ -169,6 +173,8 @@ TEST_F(MappingAcceptance, AOneSidedSmileAgainstItsMirror)
 		const auto side = [&](const ExpressionVector &a, const ExpressionVector &b, int l, int r) {
 			return 0.5 * ((a(l) - a(r)) - (b(l) - b(r)));
 		};
+				    left(smileL), left(smileR), gl(smileL), gl(smileR), gl(cheekL), gl(cheekR), gr(smileL), gr(smileR),
+				    gr(cheekL), gr(cheekR));
 		ours[0] += side(gl, gr, smileL, smileR);
 		ours[1] += side(gl, gr, cheekL, cheekR);
 		linear[0] += side(ll, lr, smileL, smileR);
