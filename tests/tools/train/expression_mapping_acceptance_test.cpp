@@ -173,8 +173,6 @@ TEST_F(MappingAcceptance, AOneSidedSmileAgainstItsMirror)
 		const auto side = [&](const ExpressionVector &a, const ExpressionVector &b, int l, int r) {
 			return 0.5 * ((a(l) - a(r)) - (b(l) - b(r)));
 		};
-				    left(smileL), left(smileR), gl(smileL), gl(smileR), gl(cheekL), gl(cheekR), gr(smileL), gr(smileR),
-				    gr(cheekL), gr(cheekR));
 		ours[0] += side(gl, gr, smileL, smileR);
 		ours[1] += side(gl, gr, cheekL, cheekR);
 		linear[0] += side(ll, lr, smileL, smileR);
