@@ -130,7 +130,7 @@ endif()
 # The expression-mapping training tools: data, trainer, CLI. Host tools: not run under qemu.
 if(MOODCAM_RELEASE_HOST_TESTS)
   moodcam_test(tools_train_test
-    SOURCES tools/train/expression_data_test.cpp tools/train/cyclegan_test.cpp
+    SOURCES tools/train/expression_data_test.cpp tools/train/cyclegan_test.cpp tools/train/int8_rounding_test.cpp
     LIBS moodcam_train
     LABEL host
     TIMEOUT 300)

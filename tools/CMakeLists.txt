@@ -38,7 +38,7 @@ target_link_libraries(moodcam_synthetic_face PUBLIC moodcam_core)
 # classifier that judges the mappings, and plots. Built only where something uses it (not by
 # default: the sanitizer build has no user of it).
 add_library(moodcam_train STATIC EXCLUDE_FROM_ALL train/expression_data.cpp train/cyclegan.cpp train/domain_classifier.cpp train/line_plot.cpp
-            train/mapping_evaluation.cpp)
+            train/mapping_evaluation.cpp train/int8_rounding.cpp)
 target_link_libraries(moodcam_train PUBLIC moodcam_core ${OpenCV_LIBS})
 target_include_directories(moodcam_train PUBLIC ${OpenCV_INCLUDE_DIRS})
 

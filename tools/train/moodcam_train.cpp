@@ -8,6 +8,7 @@
 #include "core/nn/model_file.hpp"
 #include "tools/train/cyclegan.hpp"
 #include "tools/train/expression_data.hpp"
+#include "tools/train/int8_rounding.hpp"
 #include "tools/train/line_plot.hpp"
 
 #include <array>
@@ -48,7 +49,7 @@ int usage(FILE *to)
 {
 	std::fprintf(to, "usage: moodcam-train [--targets happy,sad,...] [--out expression_maps.mcm] [--plots DIR] [--steps N]\n"
 			 "                     [--seed N] [--batch N] [--sequences N] [--frames N] [--data DOMAIN=track.csv ...]\n"
-			 "                     [--no-synthetic] [--float-out FILE.mcm]\n"
+			 "                     [--no-synthetic]\n"
 			 "Trains a CycleGAN (G: neutral -> target, F back, D_X, D_Y) per target on the synthetic speech +\n"
 			 "emotion process and/or moodcam-track CSV files labelled by domain, and writes them as int8 networks.\n");
 	return to == stdout ? 0 : 2;
@@ -348,13 +349,19 @@ int main(int argc, char **argv)
 		const nn::MlpF32 g = toMlp(gan.g(), prefix + " G"), f = toMlp(gan.f(), prefix + " F"),
 				 dx = toMlp(gan.dX(), prefix + " D_X"), dy = toMlp(gan.dY(), prefix + " D_Y");
 		const Eigen::MatrixXf gx = gan.g().predict(x), fy = gan.f().predict(y);
-		Status s = nn::addQuantizedMlp(bundle, prefix + ".g", g, calibrate(g, { &x }));
+		// Each network is rounded to int8 on the inputs it meets (int8_rounding.hpp), then stored.
+		Eigen::MatrixXf xfy(x.rows(), x.cols() + fy.cols()), ygx(y.rows(), y.cols() + gx.cols());
+		xfy << x, fy;
+		ygx << y, gx;
+		const nn::MlpF32 gr = train::roundForInt8(g, x), fr = train::roundForInt8(f, y), dxr = train::roundForInt8(dx, xfy),
+				 dyr = train::roundForInt8(dy, ygx);
+		Status s = nn::addQuantizedMlp(bundle, prefix + ".g", gr, calibrate(gr, { &x }));
 		if (s)
-			s = nn::addQuantizedMlp(bundle, prefix + ".f", f, calibrate(f, { &y }));
+			s = nn::addQuantizedMlp(bundle, prefix + ".f", fr, calibrate(fr, { &y }));
 		if (s)
-			s = nn::addQuantizedMlp(bundle, prefix + ".dx", dx, calibrate(dx, { &x, &fy }));
+			s = nn::addQuantizedMlp(bundle, prefix + ".dx", dxr, calibrate(dxr, { &xfy }));
 		if (s)
-			s = nn::addQuantizedMlp(bundle, prefix + ".dy", dy, calibrate(dy, { &y, &gx }));
+			s = nn::addQuantizedMlp(bundle, prefix + ".dy", dyr, calibrate(dyr, { &ygx }));
 		const Eigen::VectorXf meanX = x.rowwise().mean(), meanY = y.rowwise().mean();
 		if (s)
 			s = bundle.add(prefix + ".mean_x", nn::DType::F32, { fit::kNumExpressions },
