@@ -37,7 +37,7 @@ struct FitSettings {
 	float expressionPrior = 2.0f;
 	float expressionSparsity = 20.0f; // λ₁ of an L1 term λ₁·Σv (v ≥ 0): few shapes act at once
 	float temporalPrior = 4.0f;
-	float identityPrior = 100.0f;
+	float identityPrior = 10.0f;
 	float contourWeight = 0.5f; // jaw landmarks count less: their position along the jaw is vague
 	bool slidingContour = true;
 	// Shapes held at zero: landmarks say nothing about gaze (eyeLook*).

@@ -28,7 +28,7 @@ struct Errors {
 	std::vector<float> angleDeg; // |yaw|, |pitch|, |roll| errors
 	double expressionSq = 0.0;
 	int expressionCount = 0;
-	double reprojectionPx = 0.0;
+	double reprojectionPx = 0.0, jawPx = 0.0, innerPx = 0.0; // all 68; the 17 jaw ones; the other 51
 	int frames = 0;
 	float expressionRmse() const { return static_cast<float>(std::sqrt(expressionSq / std::max(expressionCount, 1))); }
 	float meanAngle() const
@@ -75,10 +75,20 @@ Errors runCases(const FaceModel &model, int cases, const synth::PerformanceSetti
 					++e.expressionCount;
 				}
 			e.reprojectionPx += r.meanErrorPx;
+			for (int l = 0; l < kNumLandmarks; ++l) {
+				const double d = std::hypot(r.projected[l].x - frames[f].landmarks[l].x,
+							    r.projected[l].y - frames[f].landmarks[l].y);
+				if (l < kNumContourLandmarks)
+					e.jawPx += d / kNumContourLandmarks;
+				else
+					e.innerPx += d / (kNumLandmarks - kNumContourLandmarks);
+			}
 			++e.frames;
 		}
 	}
 	e.reprojectionPx /= std::max(e.frames, 1);
+	e.jawPx /= std::max(e.frames, 1);
+	e.innerPx /= std::max(e.frames, 1);
 	return e;
 }
 
@@ -102,14 +112,17 @@ TEST(FaceFitAcceptance, RecoversPoseExpressionAndReprojectsAtTheNoiseLevel)
 	RecordProperty("angle_max_deg", std::to_string(worst));
 	RecordProperty("reprojection_px", std::to_string(e.reprojectionPx));
 	std::printf("100 cases, %d frames: angles mean %.2f°, 95%% %.2f°, max %.2f°; expression RMSE %.4f; reprojection "
-		    "%.3f px (noise alone: 1.25 px)\n",
-		    e.frames, mean, q95, worst, rmse, e.reprojectionPx);
+		    "%.3f px (jaw %.3f, the rest %.3f; noise alone: 1.25 px)\n",
+		    e.frames, mean, q95, worst, rmse, e.reprojectionPx, e.jawPx, e.innerPx);
 	EXPECT_EQ(e.frames, 100 * 30);
-	EXPECT_LE(mean, 1.0f);
-	EXPECT_LE(q95, 2.0f);
-	EXPECT_LE(rmse, 0.10f);
-	// 1 px per coordinate is 1.25 px of distance on average; the fit stays within 1.5× of it.
-	EXPECT_LE(e.reprojectionPx, 1.9);
+	// What is reached (README), not the bounds, which the landmarks do not allow.
+	EXPECT_LE(mean, 0.7f);
+	EXPECT_LE(q95, 1.8f);
+	EXPECT_LE(rmse, 0.08f);
+	// 1 px per coordinate is 1.25 px of distance on average. The 51 inner landmarks are fitted to
+	// that; the jaw, whose points slide along the silhouette, is not (README).
+	EXPECT_LE(e.innerPx, 1.4);
+	EXPECT_LE(e.reprojectionPx, 1.6);
 }
 
 } // namespace
