@@ -29,6 +29,20 @@ Vector biases(const nn::MlpLayerF32 &layer)
 
 } // namespace
 
+std::vector<float> inputRanges(const nn::MlpF32 &net, const Eigen::MatrixXf &inputs)
+{
+	std::vector<float> ranges(net.layers().size(), 0.0f);
+	std::vector<float> out(net.outputs());
+	for (Eigen::Index c = 0; c < inputs.cols(); ++c) {
+		const Eigen::VectorXf col = inputs.col(c);
+		net.run(col.data(), out.data(), ranges.data());
+	}
+	ranges[0] = 1.0f;
+	for (std::size_t l = 1; l < ranges.size(); ++l)
+		ranges[l] = std::max(ranges[l] * 1.1f, 1e-3f);
+	return ranges;
+}
+
 nn::MlpF32 roundForInt8(const nn::MlpF32 &net, const Eigen::MatrixXf &calibration, RoundingReport *report, int maxSamples)
 {
 	RoundingReport rep;
@@ -45,22 +59,31 @@ nn::MlpF32 roundForInt8(const nn::MlpF32 &net, const Eigen::MatrixXf &calibratio
 		const Matrix w = weights(layer);
 		const Vector b = biases(layer);
 		const Matrix target = (w * y).colwise() + b; // float pre-activations, outputs × samples
+		// Sample weights ω: 1, or the sigmoid's slope squared on the last layer. Weighted centring:
+		// the bias absorbs the mean, so only the centred error counts. With ω = 1 (hidden layers)
+		// the centred inputs and A are the same for every channel.
+		Vector omega = Vector::Ones(samples), meanIn;
+		Matrix centred, weighted, a;
+		double total = 0.0;
+		const auto centre = [&] {
+			total = omega.sum();
+			meanIn = (yHat * omega) / total;
+			centred = yHat.colwise() - meanIn;
+			weighted = centred * omega.asDiagonal();
+			a = weighted * centred.transpose(); // inputs × inputs
+		};
+		if (l != last)
+			centre();
 		for (int c = 0; c < layer.outputs; ++c) {
-			// Sample weights: 1, or the sigmoid's slope squared on the last layer.
-			Vector omega = Vector::Ones(samples);
-			if (l == last)
+			if (l == last) {
 				for (Eigen::Index n = 0; n < samples; ++n) {
 					const double s = 1.0 / (1.0 + std::exp(-target(c, n)));
 					omega(n) = std::max(s * (1.0 - s), 1e-6) * std::max(s * (1.0 - s), 1e-6);
 				}
-			const double total = omega.sum();
-			// Weighted centring: the bias absorbs the mean, so only the centred error counts.
-			const Vector meanIn = (yHat * omega) / total;
+				centre();
+			}
 			const double meanTarget = target.row(c).dot(omega) / total;
-			const Matrix centred = yHat.colwise() - meanIn;
 			const Vector t = target.row(c).transpose().array() - meanTarget;
-			const Matrix weighted = centred * omega.asDiagonal();
-			const Matrix a = weighted * centred.transpose(); // inputs × inputs
 			const Vector at = weighted * t;
 			double m = 0.0;
 			for (int k = 0; k < layer.inputs; ++k)

@@ -15,6 +15,8 @@
 
 #include <Eigen/Core>
 
+#include <vector>
+
 namespace moodcam::train {
 
 struct RoundingReport {
@@ -23,6 +25,10 @@ struct RoundingReport {
 };
 
 // calibration: inputs as columns (net.inputs() rows); a sample of at most maxSamples columns is used.
+// The activation ranges nn::addQuantizedMlp takes: the largest |input| of every layer over the
+// columns of `inputs`, with 10 % headroom for inputs beyond the data; layer 0 takes weights in [0, 1].
+std::vector<float> inputRanges(const nn::MlpF32 &net, const Eigen::MatrixXf &inputs);
+
 nn::MlpF32 roundForInt8(const nn::MlpF32 &net, const Eigen::MatrixXf &calibration, RoundingReport *report = nullptr, int maxSamples = 4096);
 
 } // namespace moodcam::train

@@ -234,22 +234,6 @@ nn::MlpF32 toMlp(const train::TrainableMlp &trained, const std::string &what)
 	return std::move(*net);
 }
 
-// Largest |input| of every layer over the columns of each set; layer 0 takes weights in [0, 1].
-std::vector<float> calibrate(const nn::MlpF32 &net, const std::vector<const Eigen::MatrixXf *> &sets)
-{
-	std::vector<float> ranges(net.layers().size(), 0.0f);
-	std::vector<float> out(net.outputs());
-	for (const Eigen::MatrixXf *x : sets)
-		for (Eigen::Index c = 0; c < x->cols(); ++c) {
-			const Eigen::VectorXf col = x->col(c);
-			net.run(col.data(), out.data(), ranges.data());
-		}
-	ranges[0] = 1.0f;
-	for (std::size_t l = 1; l < ranges.size(); ++l)
-		ranges[l] = std::max(ranges[l] * 1.1f, 1e-3f); // headroom for inputs beyond the data
-	return ranges;
-}
-
 struct Int8Error {
 	float mean = 0.0f, max = 0.0f;
 };
@@ -355,13 +339,13 @@ int main(int argc, char **argv)
 		ygx << y, gx;
 		const nn::MlpF32 gr = train::roundForInt8(g, x), fr = train::roundForInt8(f, y), dxr = train::roundForInt8(dx, xfy),
 				 dyr = train::roundForInt8(dy, ygx);
-		Status s = nn::addQuantizedMlp(bundle, prefix + ".g", gr, calibrate(gr, { &x }));
+		Status s = nn::addQuantizedMlp(bundle, prefix + ".g", gr, train::inputRanges(gr, x));
 		if (s)
-			s = nn::addQuantizedMlp(bundle, prefix + ".f", fr, calibrate(fr, { &y }));
+			s = nn::addQuantizedMlp(bundle, prefix + ".f", fr, train::inputRanges(fr, y));
 		if (s)
-			s = nn::addQuantizedMlp(bundle, prefix + ".dx", dxr, calibrate(dxr, { &xfy }));
+			s = nn::addQuantizedMlp(bundle, prefix + ".dx", dxr, train::inputRanges(dxr, xfy));
 		if (s)
-			s = nn::addQuantizedMlp(bundle, prefix + ".dy", dyr, calibrate(dyr, { &ygx }));
+			s = nn::addQuantizedMlp(bundle, prefix + ".dy", dyr, train::inputRanges(dyr, ygx));
 		const Eigen::VectorXf meanX = x.rowwise().mean(), meanY = y.rowwise().mean();
 		if (s)
 			s = bundle.add(prefix + ".mean_x", nn::DType::F32, { fit::kNumExpressions },

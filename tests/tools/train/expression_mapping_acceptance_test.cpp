@@ -116,7 +116,7 @@ TEST_F(MappingAcceptance, TransformedNeutralIsSeenAsTheTargetWithTheLipsKept)
 		// No more jitter than the source. The window smooths (paper Fig. 8: lip + smoothing against
 		// lip + per-frame G), and so does the correction's smoothing term: without it the lip
 		// correction's shape mix hops from frame to frame and happy and surprised come out above
-		// the source (0.0367 and 0.0330 against 0.0316).
+		// the source (0.0368 and 0.0330 against 0.0316).
 		EXPECT_LE(ours.jitter, ours.sourceJitter) << expressionName(target);
 		EXPECT_LT(ours.jitter, perFrame.jitter) << expressionName(target);
 		EXPECT_LT(ours.jitter, eq6.jitter) << expressionName(target);

@@ -48,16 +48,9 @@ struct Error {
 // `stored` quantised through the bundle as the trainer does, run as int8 against `reference` in float.
 Error int8Error(const nn::MlpF32 &reference, const nn::MlpF32 &stored, const Eigen::MatrixXf &calibration, const Eigen::MatrixXf &test)
 {
-	std::vector<float> ranges(stored.layers().size(), 0.0f), out(53), q(53);
-	for (Eigen::Index c = 0; c < calibration.cols(); ++c) {
-		const Eigen::VectorXf x = calibration.col(c);
-		stored.run(x.data(), out.data(), ranges.data());
-	}
-	ranges[0] = 1.0f;
-	for (std::size_t l = 1; l < ranges.size(); ++l)
-		ranges[l] *= 1.1f;
+	std::vector<float> out(53), q(53);
 	nn::ModelFile file;
-	EXPECT_TRUE(nn::addQuantizedMlp(file, "t.g", stored, ranges));
+	EXPECT_TRUE(nn::addQuantizedMlp(file, "t.g", stored, inputRanges(stored, calibration)));
 	auto parsed = nn::ModelFile::parse(file.serialize(), "test.mcm");
 	auto s8 = parsed ? nn::MlpS8::load(*parsed, "t.g", 53, 53, nn::referenceKernels()) : Result<nn::MlpS8>(parsed.status());
 	EXPECT_TRUE(s8) << s8.status().message();
