@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Trains the shipped expression maps (models/expression_maps.mcm) and their loss plots: one
 # CycleGAN pair per target on the synthetic speech + emotion process, deterministic for the seed.
-# Two targets train at a time (one core each); each takes about 2 minutes on this machine.
+# Two processes train at a time (one core each); a target takes 1–2 minutes on this machine.
 set -euo pipefail
 cd "$(dirname "$(readlink -f "${BASH_SOURCE[0]}")")/.."
 train=build/native/bin/moodcam-train
@@ -10,8 +10,13 @@ out="${1:-models/expression_maps.mcm}"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 common=(--steps 10000 --seed 1 --keep-weight 0.3 --plots docs/images/training)
-"$train" "${common[@]}" --targets happy,sad --out "$work/a.mcm" > "$work/a.log" &
-"$train" "${common[@]}" --targets angry,surprised --out "$work/b.mcm" > "$work/b.log" &
+# Happy: generators with a logit skip, on neutral faces whose passing smiles and frowns reach 0.35
+# and may be one-sided, so that a one-sided smile keeps its side. The same on the other targets
+# fails them (sad is seen as sad in 70 % of frames, surprised jitters above the source): they keep
+# the paper's generators on the default data.
+"$train" "${common[@]}" --targets happy --logit-skip --neutral-expression-max 0.35 --neutral-asymmetry 1 \
+    --out "$work/a.mcm" > "$work/a.log" &
+"$train" "${common[@]}" --targets sad,angry,surprised --out "$work/b.mcm" > "$work/b.log" &
 wait
 cat "$work/a.log" "$work/b.log"
 "$train" --merge "$work/a.mcm" --merge "$work/b.mcm" --out "$out"

@@ -55,7 +55,13 @@ float sigmoidFromTable(float x) noexcept
 	return t[i] + f * (t[i + 1] - t[i]);
 }
 
-Result<MlpF32> MlpF32::create(std::vector<MlpLayerF32> layers, const std::string &what)
+float skipLogit(float x) noexcept
+{
+	const float c = std::clamp(x, kSkipFloor, 1.0f - kSkipFloor);
+	return std::log(c / (1.0f - c));
+}
+
+Result<MlpF32> MlpF32::create(std::vector<MlpLayerF32> layers, const std::string &what, bool logitSkip)
 {
 	if (layers.empty() || layers.size() > static_cast<std::size_t>(kMaxMlpLayers))
 		return invalidArgument(what + ": " + std::to_string(layers.size()) + " layers, expected 1.." +
@@ -77,8 +83,12 @@ Result<MlpF32> MlpF32::create(std::vector<MlpLayerF32> layers, const std::string
 		    !std::all_of(layer.bias.begin(), layer.bias.end(), finite))
 			return invalidArgument(name + ": holds a non-finite value");
 	}
+	if (logitSkip && layers.front().inputs != layers.back().outputs)
+		return invalidArgument(what + ": a logit skip needs as many outputs as inputs, not " +
+				       std::to_string(layers.front().inputs) + " → " + std::to_string(layers.back().outputs));
 	MlpF32 net;
 	net.layers_ = std::move(layers);
+	net.logitSkip_ = logitSkip;
 	return net;
 }
 
@@ -94,10 +104,14 @@ void MlpF32::run(const float *in, float *out, float *maxAbs) const noexcept
 		Eigen::Map<Eigen::VectorXf> y(b.data(), layer.outputs);
 		y.noalias() = Eigen::Map<const RowMajor>(layer.weight.data(), layer.outputs, layer.inputs) * x;
 		y += Eigen::Map<const Eigen::VectorXf>(layer.bias.data(), layer.outputs);
-		if (l + 1 < layers_.size())
+		if (l + 1 < layers_.size()) {
 			y = y.cwiseMax(0.0f);
-		else
+		} else {
+			if (logitSkip_)
+				for (int c = 0; c < layer.outputs; ++c)
+					y(c) += skipLogit(in[c]);
 			y = (1.0f + (-y.array()).exp()).inverse();
+		}
 		std::swap(a, b);
 	}
 	std::copy(a.begin(), a.begin() + outputs(), out);
@@ -137,7 +151,10 @@ Status addQuantizedMlp(ModelFile &file, const std::string &prefix, const MlpF32 
 		if (!s)
 			return s;
 	}
-	return Status::ok();
+	if (!net.logitSkip())
+		return Status::ok();
+	const float on[1] = { 1.0f };
+	return file.add(prefix + ".logit_skip", DType::F32, { 1 }, std::span<const float>(on));
 }
 
 Result<MlpS8> MlpS8::load(const ModelFile &file, std::string_view prefix, int inputs, int outputs, const KernelSet &kernels)
@@ -178,6 +195,18 @@ Result<MlpS8> MlpS8::load(const ModelFile &file, std::string_view prefix, int in
 	if (sizes[count] != outputs)
 		return invalidArgument(where + " gives " + std::to_string(sizes[count]) + " outputs, expected " + std::to_string(outputs));
 	net.inputScale_ = inScale[0];
+	const std::string skipName = std::string(prefix) + ".logit_skip";
+	if (file.find(skipName)) {
+		auto flag = readFloats(file, skipName, { 1 });
+		if (!flag)
+			return flag.status();
+		if ((*flag)[0] != 1.0f)
+			return invalidArgument(where + ": '" + skipName + "' is " + std::to_string((*flag)[0]) + ", expected 1");
+		if (inputs != outputs)
+			return invalidArgument(where + " has a logit skip but maps " + std::to_string(inputs) + " inputs to " +
+					       std::to_string(outputs) + " outputs");
+		net.logitSkip_ = true;
+	}
 	for (std::size_t l = 0; l < count; ++l) {
 		const int in = sizes[l], out = sizes[l + 1];
 		auto q = readWeightsS8(file, layerName(prefix, l, "weight"), { out, in });
@@ -223,6 +252,9 @@ void MlpS8::run(const float *in, float *out) noexcept
 	for (int k = 0; k < inputs_; ++k)
 		bufA_[k] = static_cast<std::int16_t>(std::nearbyint(std::clamp(in[k], -limit, limit) * toQ));
 	std::fill(bufA_.begin() + inputs_, bufA_.begin() + layers_.front().inputs, std::int16_t { 0 });
+	if (logitSkip_) // of the input as the layers see it: the same on every kernel path
+		for (int k = 0; k < inputs_; ++k)
+			skip_[k] = skipLogit(static_cast<float>(bufA_[k]) * inputScale_);
 	std::int16_t *x = bufA_.data(), *y = bufB_.data();
 	for (std::size_t l = 0; l + 1 < layers_.size(); ++l) {
 		const Layer &layer = layers_[l];
@@ -233,6 +265,9 @@ void MlpS8::run(const float *in, float *out) noexcept
 	const Layer &last = layers_.back();
 	kernels_->fullyConnectedS16(x, last.inputs, last.packed.data(), last.bias.data(), last.outputs, last.multipliers.data(),
 				    logits_.data());
+	if (logitSkip_)
+		for (int c = 0; c < outputs_; ++c)
+			logits_[c] += skip_[c];
 	for (int c = 0; c < outputs_; ++c)
 		out[c] = sigmoidFromTable(logits_[c]);
 }

@@ -10,8 +10,14 @@
 //   prefix.l<l>.bias          F32 [out]       real bias; quantised at load (kernels.hpp terms)
 //   prefix.l<l>.input_range   F32 [1]         largest |input| of the layer; the activation scale
 //                                             is range / 32767 (layer 0: the input, e.g. 1 for [0, 1])
+//   prefix.logit_skip         F32 [1]         optional; 1: the network has a logit skip (below)
 // At load every size is padded to a multiple of 8 with zeros (the kernels' channel block), so the
 // padded lanes contribute nothing.
+//
+// Logit skip (a generator: as many outputs as inputs): the output is σ(W_L y_{L−1} + b_L + logit(x̂))
+// with x̂ the network's input clamped to [kSkipFloor, 1 − kSkipFloor]. The layers then give the
+// change of each weight in logit space; a last layer that gives 0 is the identity (above the
+// floor), so what the input has and the target does not change passes through.
 #pragma once
 
 #include "core/base/status.hpp"
@@ -28,6 +34,10 @@ namespace moodcam::nn {
 
 inline constexpr int kMaxMlpLayers = 6;
 inline constexpr int kMaxMlpWidth = 256; // padded width of any layer's input or output
+inline constexpr float kSkipFloor = 0.01f;
+
+// logit(clamp(x, kSkipFloor, 1 − kSkipFloor)): the skip term, shared by training and the box.
+float skipLogit(float x) noexcept;
 
 struct MlpLayerF32 {
 	int inputs = 0;
@@ -40,11 +50,13 @@ struct MlpLayerF32 {
 class MlpF32
 {
 public:
-	// Checks the shapes chain and every value is finite; `what` names the network in messages.
-	static Result<MlpF32> create(std::vector<MlpLayerF32> layers, const std::string &what);
+	// Checks the shapes chain and every value is finite; `what` names the network in messages. A
+	// logit skip needs as many outputs as inputs.
+	static Result<MlpF32> create(std::vector<MlpLayerF32> layers, const std::string &what, bool logitSkip = false);
 
 	int inputs() const noexcept { return layers_.front().inputs; }
 	int outputs() const noexcept { return layers_.back().outputs; }
+	bool logitSkip() const noexcept { return logitSkip_; }
 	const std::vector<MlpLayerF32> &layers() const noexcept { return layers_; }
 
 	// in [inputs()] → out [outputs()]. maxAbs, when given, is widened with the largest |input| of
@@ -53,9 +65,10 @@ public:
 
 private:
 	std::vector<MlpLayerF32> layers_;
+	bool logitSkip_ = false;
 };
 
-// Writes `net` quantised under `prefix` (the terms above). inputRanges[l] is the largest |input|
+// Writes `net` quantised under `prefix` (the terms above), its logit skip included. inputRanges[l] is the largest |input|
 // of layer l the network will see (calibration); a range ≤ 0 is an error.
 Status addQuantizedMlp(ModelFile &file, const std::string &prefix, const MlpF32 &net, const std::vector<float> &inputRanges);
 
@@ -75,6 +88,7 @@ public:
 	int inputs() const noexcept { return inputs_; }
 	int outputs() const noexcept { return outputs_; }
 	int layerCount() const noexcept { return static_cast<int>(layers_.size()); }
+	bool logitSkip() const noexcept { return logitSkip_; }
 	const KernelSet &kernels() const noexcept { return *kernels_; }
 
 	// in [inputs()] real values (clamped to the layer-0 range) → out [outputs()] in (0, 1).
@@ -90,7 +104,9 @@ private:
 	const KernelSet *kernels_ = nullptr;
 	int inputs_ = 0, outputs_ = 0;
 	float inputScale_ = 1.0f; // real input = inputScale_ · q
+	bool logitSkip_ = false;
 	std::vector<Layer> layers_;
+	std::array<float, kMaxMlpWidth> skip_ {}; // logit(x̂) of the quantised input
 	std::array<std::int16_t, kMaxMlpWidth> bufA_ {}, bufB_ {};
 	std::array<float, kMaxMlpWidth> logits_ {};
 };

@@ -1,6 +1,8 @@
 // CycleGAN trainer for the expression mapping (paper §4): MLP forward/backward, Adam, and the Eq. 3–5 training loop.
 #include "tools/train/cyclegan.hpp"
 
+#include "core/nn/mlp.hpp"
+
 #include <cassert>
 #include <cmath>
 #include <numbers>
@@ -159,6 +161,12 @@ void TrainableMlp::setInputNormalisation(const Eigen::VectorXf &offset, const Ei
 	inputScale_ = scale;
 }
 
+void TrainableMlp::setLogitSkip(bool on)
+{
+	assert(!on || (!w_.empty() && w_.front().cols() == w_.back().rows()));
+	logitSkip_ = on;
+}
+
 TrainableMlp TrainableMlp::folded() const
 {
 	TrainableMlp plain = *this;
@@ -204,6 +212,11 @@ TrainableMlp::Trace TrainableMlp::forward(const Eigen::MatrixXf &x) const
 	}
 	t.logits.noalias() = w_[last] * t.inputs.back();
 	t.logits.colwise() += b_[last];
+	if (logitSkip_) {
+		t.logits += x.unaryExpr([](float v) { return nn::skipLogit(v); });
+		t.skipSlope = x.unaryExpr(
+			[](float v) { return v > nn::kSkipFloor && v < 1.0f - nn::kSkipFloor ? 1.0f / (v * (1.0f - v)) : 0.0f; });
+	}
 	t.output = t.logits.unaryExpr([](float z) { return sigmoid(z); });
 	return t;
 }
@@ -220,6 +233,8 @@ Eigen::MatrixXf TrainableMlp::predict(const Eigen::MatrixXf &x) const
 	}
 	Eigen::MatrixXf z = w_[last] * a;
 	z.colwise() += b_[last];
+	if (logitSkip_)
+		z += x.unaryExpr([](float v) { return nn::skipLogit(v); });
 	return z.unaryExpr([](float v) { return sigmoid(v); });
 }
 
@@ -236,8 +251,12 @@ Eigen::MatrixXf TrainableMlp::backwardLogits(const Trace &trace, const Eigen::Ma
 			gb_[l] += dz.rowwise().sum();
 		}
 		Eigen::MatrixXf da = w_[l].transpose() * dz;
-		if (l == 0)
-			return inputScale_.size() ? Eigen::MatrixXf(da.array().colwise() * inputScale_.array()) : da;
+		if (l == 0) {
+			Eigen::MatrixXf dx = inputScale_.size() ? Eigen::MatrixXf(da.array().colwise() * inputScale_.array()) : da;
+			if (logitSkip_)
+				dx += dLogits.cwiseProduct(trace.skipSlope);
+			return dx;
+		}
 		dz = (a.array() > 0.0f).select(da, 0.0f);
 	}
 	return {}; // not reached: there is at least one layer
@@ -373,6 +392,8 @@ void CycleGan::train(const Eigen::MatrixXf &x, const Eigen::MatrixXf &y, const C
 	f_ = TrainableMlp(networkSizes(dims, s.hidden, s.hiddenLayers, dims), rng);
 	dX_ = TrainableMlp(networkSizes(dims, s.hidden, s.hiddenLayers, 1), rng);
 	dY_ = TrainableMlp(networkSizes(dims, s.hidden, s.hiddenLayers, 1), rng);
+	g_.setLogitSkip(s.logitSkip);
+	f_.setLogitSkip(s.logitSkip);
 	history_.clear();
 	if (s.normaliseInputs) {
 		const auto stats = [](const Eigen::MatrixXf &v, Eigen::VectorXf &mean, Eigen::VectorXf &invStd) {

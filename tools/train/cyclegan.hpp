@@ -31,6 +31,7 @@ public:
 		std::vector<Eigen::MatrixXf> inputs; // inputs[l]: what layer l saw (sizes[l] × batch); [0] is x
 		Eigen::MatrixXf logits; // sizes.back() × batch, before the sigmoid
 		Eigen::MatrixXf output; // sigmoid(logits)
+		Eigen::MatrixXf skipSlope; // with a logit skip: d logit(x̂)/dx (0 where the floor clamps)
 	};
 	// Whether a backward pass adds into the parameter gradients or only returns dL/dInput (a generator
 	// step backpropagates through a discriminator that it must not train).
@@ -47,6 +48,11 @@ public:
 	// Weights ~ N(0, initStd²) drawn row by row, layer by layer, from rng; biases 0. sizes has at
 	// least two entries, all positive (a programmer's bug otherwise).
 	TrainableMlp(std::vector<int> sizes, std::mt19937_64 &rng, float initStd = kInitStd);
+
+	// A logit skip (nn::MlpF32's, mlp.hpp): logits += logit(x̂) of the raw input. Needs
+	// sizes[0] == sizes.back(). Off by default.
+	void setLogitSkip(bool on);
+	bool logitSkip() const noexcept { return logitSkip_; }
 
 	// x: sizes[0] × batch. The trace's output is sizes.back() × batch.
 	Trace forward(const Eigen::MatrixXf &x) const;
@@ -85,6 +91,7 @@ private:
 	std::vector<Eigen::VectorXf> b_, gb_, mb_, vb_;
 	long adamSteps_ = 0;
 	Eigen::VectorXf inputOffset_, inputScale_;
+	bool logitSkip_ = false;
 	Eigen::MatrixXf normalised(const Eigen::MatrixXf &x) const;
 };
 
@@ -124,6 +131,12 @@ struct CycleGanSettings {
 	// maps Eq. 3–5 accept, it prefers the one that changes least, so speech passes through instead of
 	// being inverted. 0: off.
 	float keepWeight = 0.0f;
+	// Generators with a logit skip (not in the paper; nn::MlpF32): G and F start as the identity
+	// and learn the change in logit space. Without it the N(0, 0.01) start and the weak cycle term
+	// give a G that barely depends on its input (a step of 0.3 in jawOpen moved the happy G's
+	// jawOpen by −0.02): the output is the target's typical face, and what the user does besides the
+	// lips (a one-sided smile, the brows) is lost. Off: the paper's generators.
+	bool logitSkip = false;
 	std::uint64_t seed = 1;
 	int logEvery = 100; // 0: no log
 };

@@ -355,6 +355,7 @@ Status checkSettings(const SynthSettings &s)
 	MOODCAM_TRY(checkRange("onsetS", s.onsetS, 0.0, 100.0));
 	MOODCAM_TRY(checkValue("fluctuation", s.fluctuation, 0.0, 1.0));
 	MOODCAM_TRY(checkValue("restingAsymmetry", s.restingAsymmetry, 0.0, 1.0));
+	MOODCAM_TRY(checkValue("neutralAsymmetry", s.neutralAsymmetry, 0.0, 1.0));
 	MOODCAM_TRY(checkValue("neutralExpressionMax", s.neutralExpressionMax, 0.0, 1.0));
 	return Status::ok();
 }
@@ -630,7 +631,7 @@ ExpressionSequence ExpressionSynth::generate(Expression domain, int frames, std:
 			b.amplitude = static_cast<float>(
 				rng.uniform(std::min(0.03, static_cast<double>(s.neutralExpressionMax)), s.neutralExpressionMax));
 			b.smile = rng.chance(0.6);
-			b.asymmetry = static_cast<float>(rng.uniform(-0.5, 0.5));
+			b.asymmetry = static_cast<float>(rng.uniform(-s.neutralAsymmetry, s.neutralAsymmetry));
 			bumps.push_back(b);
 			t += b.seconds + rng.uniform(1.5, 6.0);
 		}

@@ -44,7 +44,8 @@
 // r    resting asymmetry, every domain: 2..4 shapes of a face at rest (one-sided smile, frown,
 //      brow, squint, press, dimple) at up to restingAsymmetry each, fixed per person.
 // n(t) Neutral only: every 1.5..6 s a tiny smile or frown (≤ neutralExpressionMax, with the resting
-//      offset ≤ 0.15) that swells and fades over 0.6..2 s, so Neutral is a cloud and not a point.
+//      offset ≤ 0.15) that swells and fades over 0.6..2 s, so Neutral is a cloud and not a point;
+//      one side weaker by up to neutralAsymmetry (0.5: the weaker keeps half; 1: one-sided).
 // blink(t) eyeBlink_L and _R together, every blinkIntervalS (2..6 s), lasting blinkDurationS
 //      (≈150 ms: a faster close, a slower open), 85..100 % closed.
 // gaze(t) fixations of 0.3..2 s joined by saccades (follower with ω = 40 rad/s) over eyeLookIn,
@@ -117,6 +118,7 @@ struct SynthSettings {
 	// Person and Neutral
 	float restingAsymmetry = 0.05f; // largest resting offset of one shape
 	float neutralExpressionMax = 0.1f; // largest tiny smile or frown of Neutral
+	float neutralAsymmetry = 0.5f; // largest |a| of one: its weaker side keeps 1 − |a| of the stronger
 };
 
 class ExpressionSynth

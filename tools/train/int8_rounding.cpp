@@ -52,6 +52,11 @@ nn::MlpF32 roundForInt8(const nn::MlpF32 &net, const Eigen::MatrixXf &calibratio
 	for (Eigen::Index n = 0; n < samples; ++n)
 		y.col(n) = calibration.col(n * calibration.cols() / samples).cast<double>();
 	Matrix yHat = y; // the inputs the rounded layers so far give
+	// A logit skip adds the same to the float and the rounded logits, but it moves where on the
+	// sigmoid each sample is, and so the slope that weights its error.
+	Matrix skip = Matrix::Zero(net.outputs(), samples);
+	if (net.logitSkip())
+		skip = y.unaryExpr([](double v) { return static_cast<double>(nn::skipLogit(static_cast<float>(v))); });
 	std::vector<nn::MlpLayerF32> rounded = net.layers();
 	const std::size_t last = rounded.size() - 1;
 	for (std::size_t l = 0; l < rounded.size(); ++l) {
@@ -77,7 +82,7 @@ nn::MlpF32 roundForInt8(const nn::MlpF32 &net, const Eigen::MatrixXf &calibratio
 		for (int c = 0; c < layer.outputs; ++c) {
 			if (l == last) {
 				for (Eigen::Index n = 0; n < samples; ++n) {
-					const double s = 1.0 / (1.0 + std::exp(-target(c, n)));
+					const double s = 1.0 / (1.0 + std::exp(-(target(c, n) + skip(c, n))));
 					omega(n) = std::max(s * (1.0 - s), 1e-6) * std::max(s * (1.0 - s), 1e-6);
 				}
 				centre();
@@ -140,7 +145,7 @@ nn::MlpF32 roundForInt8(const nn::MlpF32 &net, const Eigen::MatrixXf &calibratio
 	}
 	if (report)
 		*report = rep;
-	auto out = nn::MlpF32::create(std::move(rounded), "rounded network");
+	auto out = nn::MlpF32::create(std::move(rounded), "rounded network", net.logitSkip());
 	return out ? std::move(*out) : net;
 }
 

@@ -49,7 +49,8 @@ int usage(FILE *to)
 {
 	std::fprintf(to, "usage: moodcam-train [--targets happy,sad,...] [--out expression_maps.mcm] [--plots DIR] [--steps N]\n"
 			 "                     [--seed N] [--batch N] [--sequences N] [--frames N] [--data DOMAIN=track.csv ...]\n"
-			 "                     [--no-synthetic]\n"
+			 "                     [--no-synthetic] [--no-mirror] [--keep-weight W] [--identity-weight W] [--logit-skip]\n"
+			 "                     [--neutral-expression-max A] [--neutral-asymmetry A] [--asymmetry A] [--learning-rate R]\n"
 			 "Trains a CycleGAN (G: neutral -> target, F back, D_X, D_Y) per target on the synthetic speech +\n"
 			 "emotion process and/or moodcam-track CSV files labelled by domain, and writes them as int8 networks.\n");
 	return to == stdout ? 0 : 2;
@@ -116,6 +117,12 @@ Args parseArgs(int argc, char **argv)
 			a.gan.identityWeight = static_cast<float>(parseReal(k, value(), 0.0, 100.0));
 		else if (k == "--keep-weight")
 			a.gan.keepWeight = static_cast<float>(parseReal(k, value(), 0.0, 100.0));
+		else if (k == "--logit-skip")
+			a.gan.logitSkip = true;
+		else if (k == "--neutral-expression-max")
+			a.synth.neutralExpressionMax = static_cast<float>(parseReal(k, value(), 0.0, 1.0));
+		else if (k == "--neutral-asymmetry")
+			a.synth.neutralAsymmetry = static_cast<float>(parseReal(k, value(), 0.0, 1.0));
 		else if (k == "--instance-noise")
 			a.gan.instanceNoise = static_cast<float>(parseReal(k, value(), 0.0, 1.0));
 		else if (k == "--learning-rate")
@@ -228,7 +235,7 @@ nn::MlpF32 toMlp(const train::TrainableMlp &trained, const std::string &what)
 		layer.bias.assign(t.biases()[l].data(), t.biases()[l].data() + layer.outputs);
 		layers.push_back(std::move(layer));
 	}
-	auto net = nn::MlpF32::create(std::move(layers), what);
+	auto net = nn::MlpF32::create(std::move(layers), what, t.logitSkip());
 	if (!net)
 		die(net.status().message());
 	return std::move(*net);

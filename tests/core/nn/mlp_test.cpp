@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -31,6 +32,13 @@ MlpF32 randomMlp(std::mt19937 &rng, std::vector<int> sizes = { 53, 100, 100, 100
 	auto net = MlpF32::create(std::move(layers), "test net");
 	EXPECT_TRUE(net) << net.status().message();
 	return std::move(*net);
+}
+
+MlpF32 withLogitSkip(const MlpF32 &net)
+{
+	auto skip = MlpF32::create(net.layers(), "skip net", true);
+	EXPECT_TRUE(skip) << skip.status().message();
+	return std::move(*skip);
 }
 
 std::vector<std::vector<float>> randomInputs(std::mt19937 &rng, int n, int dims)
@@ -139,6 +147,105 @@ TEST(Mlp, Int8StaysWithinOneHundredthOfFloat)
 	std::printf("int8 vs float: mean difference %.5f, largest %.5f\n", mean, worst);
 }
 
+// With the last layer at zero a logit-skip network is the identity on [floor, 1 − floor], in float
+// and in int8 (where only the input's 16-bit step and the sigmoid table's error remain).
+TEST(Mlp, LogitSkipWithAZeroLastLayerIsTheIdentity)
+{
+	std::mt19937 rng(21);
+	MlpF32 plain = randomMlp(rng, { 53, 16, 53 });
+	auto layers = plain.layers();
+	std::fill(layers.back().weight.begin(), layers.back().weight.end(), 0.0f);
+	std::fill(layers.back().bias.begin(), layers.back().bias.end(), 0.0f);
+	auto net = MlpF32::create(layers, "identity", true);
+	ASSERT_TRUE(net) << net.status().message();
+	ModelFile file = quantised(*net, randomInputs(rng, 50, 53));
+	ASSERT_NE(file.find("happy.g.logit_skip"), nullptr);
+	auto s8 = MlpS8::load(file, "happy.g", 53, 53, referenceKernels());
+	ASSERT_TRUE(s8) << s8.status().message();
+	EXPECT_TRUE(s8->logitSkip());
+	auto inputs = randomInputs(rng, 100, 53);
+	inputs.push_back(std::vector<float>(53, 0.0f));
+	inputs.push_back(std::vector<float>(53, 1.0f));
+	float worstF = 0.0f, worstQ = 0.0f;
+	for (const auto &x : inputs) {
+		float f[53], q[53];
+		net->run(x.data(), f);
+		s8->run(x.data(), q);
+		for (int i = 0; i < 53; ++i) {
+			const float expected = std::clamp(x[i], kSkipFloor, 1.0f - kSkipFloor);
+			worstF = std::max(worstF, std::fabs(f[i] - expected));
+			worstQ = std::max(worstQ, std::fabs(q[i] - expected));
+		}
+	}
+	EXPECT_LT(worstF, 1e-5f);
+	EXPECT_LT(worstQ, 1e-4f);
+	// Without the skip the same layers give σ(0) everywhere.
+	float half[53];
+	auto noSkip = MlpF32::create(layers, "no skip");
+	ASSERT_TRUE(noSkip);
+	noSkip->run(inputs[0].data(), half);
+	EXPECT_FLOAT_EQ(half[7], 0.5f);
+}
+
+TEST(Mlp, LogitSkipInt8StaysWithinOneHundredthOfFloat)
+{
+	std::mt19937 rng(23);
+	MlpF32 net = withLogitSkip(randomMlp(rng));
+	ModelFile file = quantised(net, randomInputs(rng, 400, 53));
+	auto s8 = MlpS8::load(file, "happy.g", 53, 53, referenceKernels());
+	ASSERT_TRUE(s8) << s8.status().message();
+	float worst = 0.0f;
+	double sum = 0.0;
+	int count = 0;
+	std::vector<float> f(53), q(53);
+	for (const auto &x : randomInputs(rng, 300, 53)) {
+		net.run(x.data(), f.data());
+		s8->run(x.data(), q.data());
+		for (int i = 0; i < 53; ++i) {
+			worst = std::max(worst, std::fabs(f[i] - q[i]));
+			sum += std::fabs(f[i] - q[i]);
+			++count;
+		}
+	}
+	EXPECT_LE(sum / count, 0.002); // the bounds of the plain network's test
+	EXPECT_LE(worst, 0.035f);
+}
+
+TEST(Mlp, LogitSkipNeedsASquareNetworkAndAFlagOfOne)
+{
+	std::mt19937 rng(25);
+	MlpF32 d = randomMlp(rng, { 53, 16, 1 });
+	auto bad = MlpF32::create(d.layers(), "mapper D_Y", true);
+	ASSERT_FALSE(bad);
+	EXPECT_NE(bad.status().message().find("mapper D_Y: a logit skip needs as many outputs as inputs"), std::string::npos)
+		<< bad.status().message();
+
+	ModelFile good = quantised(withLogitSkip(randomMlp(rng, { 53, 16, 53 })), randomInputs(rng, 50, 53));
+	const auto withFlag = [&](float value, int outputs) {
+		ModelFile f;
+		for (const Tensor &t : good.tensors()) {
+			Tensor c = t;
+			if (c.name == "happy.g.logit_skip")
+				std::memcpy(c.data.data(), &value, sizeof value);
+			EXPECT_TRUE(f.add(c.name, c.dtype, c.shape, std::span<const std::byte>(c.data)));
+		}
+		return MlpS8::load(f, "happy.g", 53, outputs, referenceKernels());
+	};
+	auto r = withFlag(2.0f, 53);
+	ASSERT_FALSE(r);
+	EXPECT_NE(r.status().message().find("'happy.g.logit_skip' is 2.000000, expected 1"), std::string::npos) << r.status().message();
+	EXPECT_TRUE(withFlag(1.0f, 53));
+
+	// A discriminator's tensors with a skip flag beside them.
+	ModelFile dFile = quantised(d, randomInputs(rng, 50, 53), "happy.dy");
+	const float on = 1.0f;
+	ASSERT_TRUE(dFile.add("happy.dy.logit_skip", DType::F32, { 1 }, std::span<const float>(&on, 1)));
+	auto dr = MlpS8::load(dFile, "happy.dy", 53, 1, referenceKernels());
+	ASSERT_FALSE(dr);
+	EXPECT_NE(dr.status().message().find("has a logit skip but maps 53 inputs to 1 outputs"), std::string::npos)
+		<< dr.status().message();
+}
+
 TEST(Mlp, DiscriminatorShapeHasOneOutput)
 {
 	std::mt19937 rng(3);
@@ -177,6 +284,25 @@ TEST_P(MlpPathTest, BitExactWithTheReference)
 	inputs.push_back(std::vector<float>(53, 1.0f)); // the top of the range
 	inputs.push_back(std::vector<float>(53, 7.0f)); // beyond it: clamped
 	for (const auto &x : inputs) {
+		float a[53], b[53];
+		ref->run(x.data(), a);
+		other->run(x.data(), b);
+		ASSERT_EQ(std::memcmp(a, b, sizeof a), 0);
+	}
+}
+
+TEST_P(MlpPathTest, BitExactWithTheReferenceWithALogitSkip)
+{
+	const KernelSet *fast = GetParam().get();
+	if (!fast)
+		GTEST_SKIP() << "the " << GetParam().name << " path is not built for this CPU";
+	std::mt19937 rng(13);
+	ModelFile file = quantised(withLogitSkip(randomMlp(rng)), randomInputs(rng, 200, 53));
+	auto ref = MlpS8::load(file, "happy.g", 53, 53, referenceKernels());
+	auto other = MlpS8::load(file, "happy.g", 53, 53, *fast);
+	ASSERT_TRUE(ref && other);
+	ASSERT_TRUE(ref->logitSkip() && other->logitSkip());
+	for (const auto &x : randomInputs(rng, 200, 53)) {
 		float a[53], b[53];
 		ref->run(x.data(), a);
 		other->run(x.data(), b);

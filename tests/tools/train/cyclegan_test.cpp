@@ -109,6 +109,52 @@ TEST(TrainableMlp, BackwardMatchesFiniteDifferences)
 	EXPECT_LT(relativeError(numericInput, dx.cast<double>()), 1e-2);
 }
 
+// With a logit skip (cyclegan.hpp): the input's gradient gains the skip's slope, and a last layer
+// at zero makes the network the identity.
+TEST(TrainableMlp, LogitSkipBackwardMatchesFiniteDifferences)
+{
+	std::mt19937_64 rng(9);
+	TrainableMlp net({ 5, 7, 5 }, rng, 0.6f);
+	net.setLogitSkip(true);
+	for (Eigen::VectorXf &b : net.biases())
+		b = uniformMatrix(static_cast<int>(b.size()), 1, -0.3f, 0.3f, rng);
+	const Eigen::MatrixXf x = uniformMatrix(5, 4, 0.05f, 0.95f, rng); // inside the floor
+	const SmoothLoss loss { uniformMatrix(5, 4, -1.0f, 1.0f, rng), uniformMatrix(5, 4, 0.0f, 1.0f, rng) };
+	constexpr float kEps = 1e-3f;
+	ASSERT_GT(smallestHiddenPreActivation(net, x), 20.0f * kEps);
+	const TrainableMlp::Trace trace = net.forward(x);
+	EXPECT_LT((trace.output - net.predict(x)).cwiseAbs().maxCoeff(), 1e-6f);
+	const Eigen::MatrixXf dx = net.backward(trace, loss.gradient(trace.output));
+	auto lossAt = [&](const TrainableMlp &n, const Eigen::MatrixXf &in) { return loss.value(n.predict(in)); };
+	Eigen::MatrixXd numericInput(x.rows(), x.cols());
+	for (Eigen::Index i = 0; i < x.rows(); ++i)
+		for (Eigen::Index j = 0; j < x.cols(); ++j) {
+			Eigen::MatrixXf plus = x, minus = x;
+			plus(i, j) += kEps;
+			minus(i, j) -= kEps;
+			numericInput(i, j) = (lossAt(net, plus) - lossAt(net, minus)) / (2.0 * kEps);
+		}
+	EXPECT_LT(relativeError(numericInput, dx.cast<double>()), 1e-2);
+	Eigen::MatrixXd numeric(net.weights()[1].rows(), net.weights()[1].cols());
+	for (Eigen::Index i = 0; i < numeric.rows(); ++i)
+		for (Eigen::Index j = 0; j < numeric.cols(); ++j) {
+			TrainableMlp plus = net, minus = net;
+			plus.weights()[1](i, j) += kEps;
+			minus.weights()[1](i, j) -= kEps;
+			numeric(i, j) = (lossAt(plus, x) - lossAt(minus, x)) / (2.0 * kEps);
+		}
+	EXPECT_LT(relativeError(numeric, net.weightGradients()[1].cast<double>()), 1e-2);
+
+	// Without the skip's slope the input gradient is a different one.
+	TrainableMlp plain = net;
+	plain.setLogitSkip(false);
+	EXPECT_GT(relativeError(numericInput, plain.backward(plain.forward(x), loss.gradient(trace.output)).cast<double>()), 0.1);
+
+	net.weights()[1].setZero();
+	net.biases()[1].setZero();
+	EXPECT_LT((net.predict(x) - x).cwiseAbs().maxCoeff(), 1e-6f);
+}
+
 // The logit form against the output form, the Skip mode, and accumulation over two applications.
 TEST(TrainableMlp, LogitGradientSkipAndAccumulation)
 {

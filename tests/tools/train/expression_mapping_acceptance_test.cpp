@@ -1,6 +1,6 @@
 // The shipped expression maps against the paper's linear baseline (Eq. 7) on held-out synthetic
 // speech: a separate classifier sees the target, the lips stay on the tracked ones, no added
-// jitter, and the Fig. 11 cases (corners down, a one-sided smile) stay consistent.
+// jitter, the Fig. 11 cases (corners down, a one-sided smile) stay consistent, and G follows the face.
 #include "core/fit/face_model.hpp"
 #include "tools/train/mapping_evaluation.hpp"
 
@@ -147,18 +147,18 @@ TEST_F(MappingAcceptance, CornersDownBecomeAConsistentSmile)
 	EXPECT_LT(ours / n, linear / n - 0.15);
 }
 
-// The asymmetric case: a smile on one side only, against the same smile on the other side, so
-// that any side a map prefers by itself cancels. Measured: how much of the side shows in the
-// output's smile and in its cheeks (which do not smile in the input). The linear map moves both
-// cheeks by the same mean delta, so its cheeks come out level whatever the side: it flattens the
-// asymmetry the target's one-sided smiles have. The mapping's response is printed; the shipped
-// maps do not yet follow the side (see the README).
-TEST_F(MappingAcceptance, AOneSidedSmileAgainstItsMirror)
+// The asymmetric case (paper §6, Fig. 11): a smile on one side only, against the same smile on the
+// other side, so that any side a map prefers by itself cancels. The linear map adds the same mean
+// delta to both sides: the side's difference survives, but on top of the added smile the face comes
+// out nearly level (the weaker side at most of the stronger) and the cheeks exactly level. The
+// happy G learns the change in logit space (a logit skip, cyclegan.hpp) and keeps the smile
+// lopsided. The cheeks do not follow the smile's side in ours either: printed, not asserted.
+TEST_F(MappingAcceptance, AOneSidedSmileStaysOneSided)
 {
 	ASSERT_TRUE(mapper_->has(Expression::Happy));
 	const int smileL = shape("mouthSmile_L"), smileR = shape("mouthSmile_R"), cheekL = shape("cheekSquint_L"),
 		  cheekR = shape("cheekSquint_R");
-	double ours[2] = {}, linear[2] = {};
+	double ours[2] = {}, linear[2] = {}, level[3] = {};
 	int n = 0;
 	for (const ExpressionVector &frame : test_[1].frames) {
 		ExpressionVector left = frame, right = frame;
@@ -173,17 +173,56 @@ TEST_F(MappingAcceptance, AOneSidedSmileAgainstItsMirror)
 		const auto side = [&](const ExpressionVector &a, const ExpressionVector &b, int l, int r) {
 			return 0.5 * ((a(l) - a(r)) - (b(l) - b(r)));
 		};
+		// How level a smile is: the weaker side over the stronger, 1 when symmetric.
+		const auto levelOf = [&](const ExpressionVector &v) {
+			return std::min(v(smileL), v(smileR)) / std::max({ v(smileL), v(smileR), 1e-6f });
+		};
 		ours[0] += side(gl, gr, smileL, smileR);
 		ours[1] += side(gl, gr, cheekL, cheekR);
 		linear[0] += side(ll, lr, smileL, smileR);
 		linear[1] += side(ll, lr, cheekL, cheekR);
+		level[0] += 0.5 * (levelOf(left) + levelOf(right));
+		level[1] += 0.5 * (levelOf(gl) + levelOf(gr));
+		level[2] += 0.5 * (levelOf(ll) + levelOf(lr));
 		++n;
 	}
-	std::printf("side of a 0.2 one-sided smile in the output: smile ours %.3f linear %.3f; cheeks ours %.3f linear %.3f\n", ours[0] / n,
-		    linear[0] / n, ours[1] / n, linear[1] / n);
-	EXPECT_GT(linear[0] / n, 0.1); // the smile itself keeps most of its side under the linear map
-	EXPECT_LT(std::fabs(linear[1] / n), 1e-3); // but the cheeks are level: flattened
-	EXPECT_TRUE(std::isfinite(ours[0]) && std::isfinite(ours[1]));
+	std::printf("a 0.2 one-sided smile: its side in the output's smile ours %.3f linear %.3f, in the cheeks ours %.3f "
+		    "linear %.3f; weaker side / stronger: input %.2f, ours %.2f, linear %.2f\n",
+		    ours[0] / n, linear[0] / n, ours[1] / n, linear[1] / n, level[0] / n, level[1] / n, level[2] / n);
+	EXPECT_GT(linear[0] / n, 0.15); // the difference itself survives the linear map
+	EXPECT_LT(std::fabs(linear[1] / n), 1e-3); // its cheeks are level
+	EXPECT_GT(level[2] / n, 0.7); // and its smile is nearly level
+	EXPECT_GT(ours[0] / n, 0.2); // ours keeps at least the input's side
+	EXPECT_LT(level[1] / n, level[2] / n - 0.15); // and a visibly lopsided smile
+}
+
+// What the user does besides the lips reaches the output through G: a jaw opened 0.3 further opens
+// the happy output's jaw by most of it (before the lip term, which alone would otherwise carry it).
+TEST_F(MappingAcceptance, TheHappyMapFollowsTheJaw)
+{
+	ASSERT_TRUE(mapper_->has(Expression::Happy));
+	const int jaw = shape("jawOpen");
+	for (int t = 1; t < kNumTargetExpressions; ++t) {
+		const Expression target = static_cast<Expression>(t);
+		if (!mapper_->has(target))
+			continue;
+		double moved = 0.0;
+		int n = 0;
+		for (const ExpressionVector &frame : test_[2].frames) {
+			if (frame(jaw) > 0.6f)
+				continue;
+			ExpressionVector open = frame, g0, g1;
+			open(jaw) += 0.3f;
+			float c = 0.0f;
+			mapper_->map(Expression::Neutral, target, frame, g0, c);
+			mapper_->map(Expression::Neutral, target, open, g1, c);
+			moved += g1(jaw) - g0(jaw);
+			++n;
+		}
+		std::printf("%-10s jawOpen +0.3 in, %+.3f out of G\n", expressionName(target), moved / n);
+		if (target == Expression::Happy)
+			EXPECT_GT(moved / n, 0.2);
+	}
 }
 
 // Blinks are the user's: in every frame where the tracked face has an eye closed more than half,
