@@ -63,7 +63,8 @@ void generatorInt8(benchmark::State &state, const nn::KernelSet *kernels)
 BENCHMARK_CAPTURE(generatorInt8, best, &nn::bestKernels())->Name("transform/g_int8")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(generatorInt8, reference, &nn::referenceKernels())->Name("transform/g_int8_reference")->Unit(benchmark::kMicrosecond);
 
-// The same network in float through Eigen (weights dequantised from the bundle), the speed baseline.
+// The same network in float through Eigen (weights dequantised from the bundle, its logit skip
+// kept), the speed baseline.
 void generatorFloat(benchmark::State &state)
 {
 	const Assets *a = assets();
@@ -83,7 +84,7 @@ void generatorFloat(benchmark::State &state)
 			layer.weight.push_back((*scale)[k / layer.inputs] * q[k]);
 		layers.push_back(std::move(layer));
 	}
-	auto net = nn::MlpF32::create(std::move(layers), "happy G");
+	auto net = nn::MlpF32::create(std::move(layers), "happy G", a->maps->find("happy.g.logit_skip") != nullptr);
 	fit::ExpressionVector out;
 	std::size_t i = 0;
 	for (auto _ : state) {
