@@ -68,8 +68,8 @@ private:
 	bool logitSkip_ = false;
 };
 
-// Writes `net` quantised under `prefix` (the terms above), its logit skip included. inputRanges[l] is the largest |input|
-// of layer l the network will see (calibration); a range ≤ 0 is an error.
+// Writes `net` quantised under `prefix` (the terms above), its logit skip included. inputRanges[l]
+// is the largest |input| of layer l the network will see (calibration); a range ≤ 0 is an error.
 Status addQuantizedMlp(ModelFile &file, const std::string &prefix, const MlpF32 &net, const std::vector<float> &inputRanges);
 
 // σ(x) by the table the int8 form uses (see MlpS8).

@@ -68,6 +68,31 @@ ModelFile quantised(const MlpF32 &net, const std::vector<std::vector<float>> &ca
 	return std::move(*parsed);
 }
 
+// |float − int8| over every output of `inputs`: mean and worst, and how far the float outputs get
+// from 0.5 (a network that saturates nowhere would not test the quantisation).
+struct Int8Difference {
+	double mean = 0.0;
+	float worst = 0.0f, spread = 0.0f;
+};
+Int8Difference int8Difference(const MlpF32 &net, MlpS8 &s8, const std::vector<std::vector<float>> &inputs)
+{
+	Int8Difference d;
+	int count = 0;
+	std::vector<float> f(net.outputs()), q(net.outputs());
+	for (const auto &x : inputs) {
+		net.run(x.data(), f.data());
+		s8.run(x.data(), q.data());
+		for (int i = 0; i < net.outputs(); ++i) {
+			d.worst = std::max(d.worst, std::fabs(f[i] - q[i]));
+			d.mean += std::fabs(f[i] - q[i]);
+			++count;
+			d.spread = std::max(d.spread, std::fabs(f[i] - 0.5f));
+		}
+	}
+	d.mean /= std::max(count, 1);
+	return d;
+}
+
 TEST(Mlp, SigmoidTableMatchesTheFunction)
 {
 	float worst = 0.0f;
@@ -123,25 +148,13 @@ TEST(Mlp, Int8StaysWithinOneHundredthOfFloat)
 	auto s8 = MlpS8::load(file, "happy.g", 53, 53, referenceKernels());
 	ASSERT_TRUE(s8) << s8.status().message();
 	EXPECT_EQ(s8->layerCount(), 4);
-	float worst = 0.0f, spread = 0.0f;
-	double sum = 0.0;
-	int count = 0;
-	std::vector<float> f(53), q(53);
-	for (const auto &x : randomInputs(rng, 300, 53)) {
-		net.run(x.data(), f.data());
-		s8->run(x.data(), q.data());
-		for (int i = 0; i < 53; ++i) {
-			worst = std::max(worst, std::fabs(f[i] - q[i]));
-			sum += std::fabs(f[i] - q[i]);
-			++count;
-			spread = std::max(spread, std::fabs(f[i] - 0.5f));
-		}
-	}
-	EXPECT_GT(spread, 0.3f) << "the test network saturates nowhere: it would not exercise the quantisation";
+	const Int8Difference d = int8Difference(net, *s8, randomInputs(rng, 300, 53));
+	EXPECT_GT(d.spread, 0.3f) << "the test network saturates nowhere: it would not exercise the quantisation";
 	// Per-channel int8 weights carry ~0.6% error each; on this untrained, unsaturated network that
 	// gives ~0.001 on average and a worst case of ~0.02 (the trained generators are checked on
 	// their own float form by the trainer and the mapping tests).
-	const double mean = sum / count;
+	const double mean = d.mean;
+	const float worst = d.worst;
 	EXPECT_LE(mean, 0.002);
 	EXPECT_LE(worst, 0.035f);
 	std::printf("int8 vs float: mean difference %.5f, largest %.5f\n", mean, worst);
@@ -194,21 +207,10 @@ TEST(Mlp, LogitSkipInt8StaysWithinOneHundredthOfFloat)
 	ModelFile file = quantised(net, randomInputs(rng, 400, 53));
 	auto s8 = MlpS8::load(file, "happy.g", 53, 53, referenceKernels());
 	ASSERT_TRUE(s8) << s8.status().message();
-	float worst = 0.0f;
-	double sum = 0.0;
-	int count = 0;
-	std::vector<float> f(53), q(53);
-	for (const auto &x : randomInputs(rng, 300, 53)) {
-		net.run(x.data(), f.data());
-		s8->run(x.data(), q.data());
-		for (int i = 0; i < 53; ++i) {
-			worst = std::max(worst, std::fabs(f[i] - q[i]));
-			sum += std::fabs(f[i] - q[i]);
-			++count;
-		}
-	}
-	EXPECT_LE(sum / count, 0.002); // the bounds of the plain network's test
-	EXPECT_LE(worst, 0.035f);
+	const Int8Difference d = int8Difference(net, *s8, randomInputs(rng, 300, 53));
+	EXPECT_GT(d.spread, 0.3f);
+	EXPECT_LE(d.mean, 0.002); // the bounds of the plain network's test
+	EXPECT_LE(d.worst, 0.035f);
 }
 
 TEST(Mlp, LogitSkipNeedsASquareNetworkAndAFlagOfOne)

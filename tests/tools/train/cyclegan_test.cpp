@@ -58,6 +58,20 @@ float smallestHiddenPreActivation(const TrainableMlp &net, const Eigen::MatrixXf
 	return smallest;
 }
 
+// dL/dx by central differences of size eps.
+Eigen::MatrixXd numericInputGradient(const TrainableMlp &net, const SmoothLoss &loss, const Eigen::MatrixXf &x, float eps)
+{
+	Eigen::MatrixXd numeric(x.rows(), x.cols());
+	for (Eigen::Index i = 0; i < x.rows(); ++i)
+		for (Eigen::Index j = 0; j < x.cols(); ++j) {
+			Eigen::MatrixXf plus = x, minus = x;
+			plus(i, j) += eps;
+			minus(i, j) -= eps;
+			numeric(i, j) = (loss.value(net.predict(plus)) - loss.value(net.predict(minus))) / (2.0 * eps);
+		}
+	return numeric;
+}
+
 TEST(TrainableMlp, BackwardMatchesFiniteDifferences)
 {
 	std::mt19937_64 rng(8);
@@ -98,14 +112,7 @@ TEST(TrainableMlp, BackwardMatchesFiniteDifferences)
 		EXPECT_LT(relativeError(numericBias, net.biasGradients()[l].cast<double>()), 1e-2) << "layer " << l;
 	}
 
-	Eigen::MatrixXd numericInput(x.rows(), x.cols());
-	for (Eigen::Index i = 0; i < x.rows(); ++i)
-		for (Eigen::Index j = 0; j < x.cols(); ++j) {
-			Eigen::MatrixXf plus = x, minus = x;
-			plus(i, j) += kEps;
-			minus(i, j) -= kEps;
-			numericInput(i, j) = (lossAt(net, plus) - lossAt(net, minus)) / (2.0 * kEps);
-		}
+	const Eigen::MatrixXd numericInput = numericInputGradient(net, loss, x, kEps);
 	EXPECT_LT(relativeError(numericInput, dx.cast<double>()), 1e-2);
 }
 
@@ -126,14 +133,7 @@ TEST(TrainableMlp, LogitSkipBackwardMatchesFiniteDifferences)
 	EXPECT_LT((trace.output - net.predict(x)).cwiseAbs().maxCoeff(), 1e-6f);
 	const Eigen::MatrixXf dx = net.backward(trace, loss.gradient(trace.output));
 	auto lossAt = [&](const TrainableMlp &n, const Eigen::MatrixXf &in) { return loss.value(n.predict(in)); };
-	Eigen::MatrixXd numericInput(x.rows(), x.cols());
-	for (Eigen::Index i = 0; i < x.rows(); ++i)
-		for (Eigen::Index j = 0; j < x.cols(); ++j) {
-			Eigen::MatrixXf plus = x, minus = x;
-			plus(i, j) += kEps;
-			minus(i, j) -= kEps;
-			numericInput(i, j) = (lossAt(net, plus) - lossAt(net, minus)) / (2.0 * kEps);
-		}
+	const Eigen::MatrixXd numericInput = numericInputGradient(net, loss, x, kEps);
 	EXPECT_LT(relativeError(numericInput, dx.cast<double>()), 1e-2);
 	Eigen::MatrixXd numeric(net.weights()[1].rows(), net.weights()[1].cols());
 	for (Eigen::Index i = 0; i < numeric.rows(); ++i)

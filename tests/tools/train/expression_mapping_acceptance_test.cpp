@@ -220,8 +220,9 @@ TEST_F(MappingAcceptance, TheHappyMapFollowsTheJaw)
 			++n;
 		}
 		std::printf("%-10s jawOpen +0.3 in, %+.3f out of G\n", expressionName(target), moved / n);
-		if (target == Expression::Happy)
+		if (target == Expression::Happy) {
 			EXPECT_GT(moved / n, 0.2);
+		}
 	}
 }
 

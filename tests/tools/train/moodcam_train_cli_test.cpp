@@ -1,5 +1,6 @@
 // moodcam-train end to end: a short training writes a bundle the box loads and a loss plot;
 // real data comes in as moodcam-track CSV; bad arguments and files get clear messages.
+#include "core/nn/mlp.hpp"
 #include "core/nn/model_file.hpp"
 #include "core/transform/expression_mapper.hpp"
 #include "tests/support/run_process.hpp"
@@ -8,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -53,6 +56,36 @@ TEST(MoodcamTrainCli, IsDeterministicForASeed)
 	other.insert(other.end(), { "--seed", "9" });
 	ASSERT_EQ(runProcess(other).exitCode, 0);
 	EXPECT_NE(test::readFile(a / "maps.mcm"), test::readFile(b / "maps.mcm"));
+}
+
+// --logit-skip gives generators that carry the skip flag, and only them; the box loads them, and at
+// the start of training (40 steps of an N(0, 0.01) start) they are near the identity.
+TEST(MoodcamTrainCli, LogitSkipGeneratorsStartNearTheIdentity)
+{
+	test::TempDir dir;
+	auto args = quick(dir);
+	args.insert(args.end(), { "--targets", "happy", "--logit-skip", "--neutral-asymmetry", "1" });
+	const auto r = runProcess(args);
+	ASSERT_EQ(r.exitCode, 0) << r.err;
+	auto file = nn::ModelFile::readFile(dir / "maps.mcm");
+	ASSERT_TRUE(file) << file.status().message();
+	EXPECT_NE(file->find("happy.g.logit_skip"), nullptr);
+	EXPECT_NE(file->find("happy.f.logit_skip"), nullptr);
+	EXPECT_EQ(file->find("happy.dy.logit_skip"), nullptr);
+	auto g = nn::MlpS8::load(*file, "happy.g", 53, 53, nn::referenceKernels());
+	ASSERT_TRUE(g) << g.status().message();
+	ASSERT_TRUE(g->logitSkip());
+	float in[53], out[53];
+	for (int i = 0; i < 53; ++i)
+		in[i] = 0.02f + 0.9f * static_cast<float>(i) / 52.0f;
+	g->run(in, out);
+	float worst = 0.0f;
+	for (int i = 0; i < 53; ++i)
+		worst = std::max(worst, std::fabs(out[i] - in[i]));
+	EXPECT_LT(worst, 0.1f);
+	const auto bad = runProcess({ binPath("moodcam-train"), "--neutral-asymmetry", "1.5" });
+	EXPECT_EQ(bad.exitCode, 2);
+	EXPECT_NE(bad.err.find("--neutral-asymmetry must be a number in 0"), std::string::npos) << bad.err;
 }
 
 // A maker's own recordings: moodcam-track CSV files labelled by domain.
