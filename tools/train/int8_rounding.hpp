@@ -24,11 +24,11 @@ struct RoundingReport {
 	int flipped = 0; // weights rounded the other way than the nearest step
 };
 
-// calibration: inputs as columns (net.inputs() rows); a sample of at most maxSamples columns is used.
 // The activation ranges nn::addQuantizedMlp takes: the largest |input| of every layer over the
 // columns of `inputs`, with 10 % headroom for inputs beyond the data; layer 0 takes weights in [0, 1].
 std::vector<float> inputRanges(const nn::MlpF32 &net, const Eigen::MatrixXf &inputs);
 
+// calibration: inputs as columns (net.inputs() rows); a sample of at most maxSamples columns is used.
 nn::MlpF32 roundForInt8(const nn::MlpF32 &net, const Eigen::MatrixXf &calibration, RoundingReport *report = nullptr, int maxSamples = 4096);
 
 } // namespace moodcam::train

@@ -116,7 +116,7 @@ TEST_F(MappingAcceptance, TransformedNeutralIsSeenAsTheTargetWithTheLipsKept)
 		// No more jitter than the source. The window smooths (paper Fig. 8: lip + smoothing against
 		// lip + per-frame G), and so does the correction's smoothing term: without it the lip
 		// correction's shape mix hops from frame to frame and happy and surprised come out above
-		// the source (0.0368 and 0.0330 against 0.0316).
+		// the source (0.0416 and 0.0330 against 0.0316).
 		EXPECT_LE(ours.jitter, ours.sourceJitter) << expressionName(target);
 		EXPECT_LT(ours.jitter, perFrame.jitter) << expressionName(target);
 		EXPECT_LT(ours.jitter, eq6.jitter) << expressionName(target);
@@ -150,7 +150,7 @@ TEST_F(MappingAcceptance, CornersDownBecomeAConsistentSmile)
 // The asymmetric case (paper §6, Fig. 11): a smile on one side only, against the same smile on the
 // other side, so that any side a map prefers by itself cancels. The linear map adds the same mean
 // delta to both sides: the side's difference survives, but on top of the added smile the face comes
-// out nearly level (the weaker side at most of the stronger) and the cheeks exactly level. The
+// out nearly level (the weaker side at 0.75 of the stronger) and the cheeks exactly level. The
 // happy G learns the change in logit space (a logit skip, cyclegan.hpp) and keeps the smile
 // lopsided. The cheeks do not follow the smile's side in ours either: printed, not asserted.
 TEST_F(MappingAcceptance, AOneSidedSmileStaysOneSided)
