@@ -90,22 +90,10 @@ Status FaceFitter::configure(const FaceModel &model, const FitSettings &settings
 	cx_ = 0.5f * static_cast<float>(width - 1);
 	cy_ = 0.5f * static_cast<float>(height - 1);
 
-	// Area-weighted vertex normals of the neutral mesh (the contour rule needs only their direction).
 	model_ = &model;
-	std::vector<std::vector<int>> vertexTriangles(model.vertexCount);
-	for (int t = 0; t < static_cast<int>(model.triangles.size()); ++t)
-		for (int i : model.triangles[t])
-			vertexTriangles[i].push_back(t);
-	std::vector<Eigen::Vector3f> normals(model.vertexCount, Eigen::Vector3f::Zero());
-	for (const render::Triangle &t : model.triangles) {
-		const Eigen::Vector3f n = (model.neutral[t[1]] - model.neutral[t[0]]).cross(model.neutral[t[2]] - model.neutral[t[0]]);
-		for (int i : t)
-			normals[i] += n;
-	}
 	const auto addPoint = [&](int vertex) {
 		Point p;
 		p.neutral = model.neutral[vertex];
-		p.normal = normals[vertex].normalized();
 		for (int j = 0; j < kNumExpressions; ++j)
 			p.expression.col(j) = model.expressionDelta(j, vertex);
 		p.identity.setZero();
@@ -113,13 +101,9 @@ Status FaceFitter::configure(const FaceModel &model, const FitSettings &settings
 			p.identity.col(i) = model.identityDelta(i, vertex);
 		p.base = p.neutral;
 		points_.push_back(p);
-		pointTriangles_.insert(pointTriangles_.end(), vertexTriangles[vertex].begin(), vertexTriangles[vertex].end());
-		pointTriangleStart_.push_back(static_cast<int>(pointTriangles_.size()));
 		return static_cast<int>(points_.size()) - 1;
 	};
 	points_.clear();
-	pointTriangles_.clear();
-	pointTriangleStart_.assign(1, 0);
 	for (int l = 0; l < kNumLandmarks; ++l)
 		addPoint(model.landmarkVertices[l]);
 	for (int j = 0; j < kNumContourLandmarks; ++j) {
@@ -128,11 +112,56 @@ Status FaceFitter::configure(const FaceModel &model, const FitSettings &settings
 			if (c >= 0)
 				contourPoints_[j][contourCount_[j]++] = addPoint(c);
 	}
+	// The triangles around each contour candidate, over the vertices they share.
+	std::vector<std::vector<int>> vertexTriangles(model.vertexCount);
+	for (int t = 0; t < static_cast<int>(model.triangles.size()); ++t)
+		for (int i : model.triangles[t])
+			vertexTriangles[i].push_back(t);
+	std::vector<int> ringIndex(model.vertexCount, -1);
+	ring_.clear();
+	ringTriangles_.clear();
+	ringTriangleStart_.assign(1, 0);
+	for (int j = 0; j < kNumContourLandmarks; ++j)
+		for (int c : model.contourCandidates[j]) {
+			if (c < 0)
+				continue;
+			for (int t : vertexTriangles[c]) {
+				std::array<int, 3> tri {};
+				for (int k = 0; k < 3; ++k) {
+					const int v = model.triangles[t][k];
+					if (ringIndex[v] < 0) {
+						RingVertex r;
+						r.vertex = v;
+						r.base = model.neutral[v];
+						for (int e = 0; e < kNumExpressions; ++e)
+							r.expression.col(e) = model.expressionDelta(e, v);
+						ringIndex[v] = static_cast<int>(ring_.size());
+						ring_.push_back(r);
+					}
+					tri[k] = ringIndex[v];
+				}
+				ringTriangles_.push_back(tri);
+			}
+			ringTriangleStart_.push_back(static_cast<int>(ringTriangles_.size()));
+		}
+	ringShape_.assign(ring_.size(), Eigen::Vector3f::Zero());
 	blendedFirst_ = static_cast<int>(points_.size());
 	for (int j = 0; j < kNumContourLandmarks; ++j)
 		addPoint(model.landmarkVertices[j]);
 	for (int l = 0; l < kNumLandmarks; ++l)
 		weight_[l] = l <= ibug::kJawLast ? settings.contourWeight : 1.0f;
+	// λ₁ per shape in proportion to how far the shape moves the landmarks (the norm of their x, y
+	// displacements on the average face), relative to the average shape: eyeSquint pays 0.18 of
+	// the average, eyeBlink 0.67, jawOpen 6.3. At one price for all, a shape that moves the
+	// landmarks little never paid its way and stayed at 0.
+	ExpressionVector reach;
+	for (int j = 0; j < kNumExpressions; ++j) {
+		float s2 = 0.0f;
+		for (int l = 0; l < kNumLandmarks; ++l)
+			s2 += points_[l].expression.col(j).head<2>().squaredNorm();
+		reach(j) = std::sqrt(s2);
+	}
+	sparsityScale_ = reach / std::max(reach.mean(), 1e-6f);
 	for (int j = 0; j < kNumExpressions; ++j) {
 		const bool free = settings.fitGaze || model.expressionNames[j].rfind("eyeLook", 0) != 0;
 		lo_(j) = 0.0f;
@@ -163,32 +192,18 @@ void FaceFitter::reset() noexcept
 	updateBases(true);
 }
 
-void FaceFitter::updateBases(bool normals) noexcept
+void FaceFitter::updateBases(bool ring) noexcept
 {
-	const FaceModel &m = *model_;
-	const auto vertex = [&](int v) {
-		Eigen::Vector3f x = m.neutral[v];
-		for (int i = 0; i < identityCount_; ++i)
-			x += identity_(i) * m.identityDelta(i, v);
-		return x;
-	};
-	for (int k = 0; k < blendedFirst_; ++k) {
-		Point &p = points_[k];
+	for (Point &p : points_)
 		p.base = p.neutral + p.identity * identity_;
-		// Contour candidates: the normal of this person's face, not the average one.
-		if (k < kNumLandmarks || !normals)
-			continue;
-		Eigen::Vector3f n = Eigen::Vector3f::Zero();
-		for (int t = pointTriangleStart_[k]; t < pointTriangleStart_[k + 1]; ++t) {
-			const render::Triangle &tri = m.triangles[pointTriangles_[t]];
-			const Eigen::Vector3f a = vertex(tri[0]);
-			n += (vertex(tri[1]) - a).cross(vertex(tri[2]) - a);
-		}
-		if (n.squaredNorm() > 0.0f)
-			p.normal = n.normalized();
+	if (!ring)
+		return;
+	const FaceModel &m = *model_;
+	for (RingVertex &r : ring_) {
+		r.base = m.neutral[r.vertex];
+		for (int i = 0; i < identityCount_; ++i)
+			r.base += identity_(i) * m.identityDelta(i, r.vertex);
 	}
-	for (int k = blendedFirst_; k < static_cast<int>(points_.size()); ++k)
-		points_[k].base = points_[k].neutral + points_[k].identity * identity_;
 }
 
 void FaceFitter::shapePoints(const ExpressionVector &v) noexcept
@@ -203,13 +218,32 @@ void FaceFitter::chooseContour() noexcept
 {
 	if (!settings_.slidingContour)
 		return;
+	// The vertices around the candidates as they are this frame; only the shapes acting count.
+	std::array<int, kNumExpressions> acting {};
+	int actingCount = 0;
+	for (int e = 0; e < kNumExpressions; ++e)
+		if (expression_(e) != 0.0f)
+			acting[actingCount++] = e;
+	for (std::size_t i = 0; i < ring_.size(); ++i) {
+		Eigen::Vector3f x = ring_[i].base;
+		for (int a = 0; a < actingCount; ++a)
+			x += expression_(acting[a]) * ring_[i].expression.col(acting[a]);
+		ringShape_[i] = x;
+	}
 	std::array<Eigen::Vector3f, kMaxContourCandidates> pos, nrm;
+	int candidate = 0; // running index over every row's candidates
 	for (int j = 0; j < kNumContourLandmarks; ++j) {
 		const int n = contourCount_[j];
-		for (int c = 0; c < n; ++c) {
+		for (int c = 0; c < n; ++c, ++candidate) {
 			const Point &p = points_[contourPoints_[j][c]];
 			pos[c] = rotation_ * (p.base + p.expression * expression_) + translation_;
-			nrm[c] = rotation_ * p.normal;
+			Eigen::Vector3f normal = Eigen::Vector3f::Zero(); // area-weighted, like the renderer's
+			for (int t = ringTriangleStart_[candidate]; t < ringTriangleStart_[candidate + 1]; ++t) {
+				const std::array<int, 3> &tri = ringTriangles_[t];
+				const Eigen::Vector3f &a = ringShape_[tri[0]];
+				normal += (ringShape_[tri[1]] - a).cross(ringShape_[tri[2]] - a);
+			}
+			nrm[c] = rotation_ * normal.normalized();
 		}
 		const ContourPoint cp = silhouettePoint(pos.data(), nrm.data(), n);
 		const Point &a = points_[contourPoints_[j][cp.first]];
@@ -217,7 +251,6 @@ void FaceFitter::chooseContour() noexcept
 		Point &blend = points_[blendedFirst_ + j];
 		const float t = cp.t, s = 1.0f - cp.t;
 		blend.neutral = s * a.neutral + t * b.neutral;
-		blend.normal = (s * a.normal + t * b.normal).normalized();
 		blend.expression = s * a.expression + t * b.expression;
 		blend.identity = s * a.identity + t * b.identity;
 		blend.base = s * a.base + t * b.base;
@@ -298,7 +331,7 @@ void FaceFitter::expressionStep(const Landmarks &q) noexcept
 	const float lv = settings_.expressionPrior * scale2_, lt = tracking_ ? settings_.temporalPrior * scale2_ : 0.0f;
 	h.diagonal().tail<kNumExpressions>().array() += lv + lt;
 	g.tail<kNumExpressions>() += lt * previous_;
-	g.tail<kNumExpressions>().array() -= settings_.expressionSparsity * scale2_; // λ₁·Σx, x ≥ 0
+	g.tail<kNumExpressions>() -= settings_.expressionSparsity * scale2_ * sparsityScale_; // λ₁·Σ c_j x_j, x ≥ 0
 	h.diagonal().head<kPose>() *= 1.0f + 1e-3f;
 	constexpr float kInf = std::numeric_limits<float>::infinity();
 	Eigen::Matrix<float, kAll, 1> lo, hi, z;
@@ -482,6 +515,8 @@ bool FaceFitter::fit(const Landmarks &q, FitResult &out) noexcept
 
 	// While calibrating, a frame that turns out not to be a face must leave no trace.
 	const bool calibrating = !calibrated();
+	for (int l = 0; l <= ibug::kJawLast; ++l) // the jaw's weight: less while the person is learnt
+		weight_[l] = calibrating ? settings_.calibrationContourWeight : settings_.contourWeight;
 	const IdentityVector identityBefore = identity_;
 	const float focalBefore = focal_;
 	fitFrame(q, calibrating);

@@ -5,9 +5,10 @@
 // the image. R includes the flip diag(1, −1, −1) that turns a frontal face towards the camera.
 // Energy per frame, minimised by block coordinate descent (pose; then pose + identity while
 // calibrating; then pose + expression as one box-constrained Gauss-Newton step):
-//   E = Σ_l w_l ‖p_l(R, T, u, v) − q_l‖² + λ_v‖v‖² + λ₁Σv + λ_t‖v − v_prev‖² + λ_u‖u‖²,  0 ≤ v ≤ 1,
+//   E = Σ_l w_l ‖p_l(R, T, u, v) − q_l‖² + λ_v‖v‖² + λ₁Σc_j v_j + λ_t‖v − v_prev‖² + λ_u‖u‖²,  0 ≤ v ≤ 1,
 // q_l the detected landmarks [68×2 px], u [n] identity in standard deviations, v [53] expression.
-// The jaw landmarks 0..16 sit on the silhouette of their contour row for the current pose.
+// The jaw landmarks 0..16 sit on the silhouette of their contour row for the current pose, identity
+// and expression.
 #pragma once
 
 #include "core/face/face_types.hpp"
@@ -35,7 +36,9 @@ struct FitSettings {
 	float focalPrior = 150.0f;
 	// Priors, in px² per unit², for a face whose inter-ocular distance is 100 px (scaled with the face).
 	float expressionPrior = 2.0f;
-	float expressionSparsity = 20.0f; // λ₁ of an L1 term λ₁·Σv (v ≥ 0): few shapes act at once
+	// λ₁ of an L1 term λ₁·Σ c_j v_j (v ≥ 0): few shapes act at once. c_j is how far shape j moves
+	// the landmarks against the average shape, so λ₁ is the price of the average shape.
+	float expressionSparsity = 30.0f;
 	float temporalPrior = 4.0f;
 	// u ~ N(0, 1) against landmarks of σ px: the MAP weight is σ². 68-point detectors of this kind
 	// are typically off by 3–5 % of the eye distance (3–5 px here), so 10. At 100 the identity
@@ -43,6 +46,11 @@ struct FitSettings {
 	// expression RMSE 0.080 → 0.076, worst angle 4.1° → 3.1°, mean reprojection 1.64 → 1.51 px).
 	float identityPrior = 10.0f;
 	float contourWeight = 0.5f; // jaw landmarks count less: their position along the jaw is vague
+	// While the person is learnt, the jaw counts less still: the silhouette slides as the identity
+	// changes, and at 0.5 it led the identity astray on turned heads (synthetic acceptance at 0.5 /
+	// 0.1: 22 / 6 of 100 people with an angle over 2°, focal length 9.3 / 5.4 % off, expression
+	// RMSE 0.075 / 0.072).
+	float calibrationContourWeight = 0.1f;
 	bool slidingContour = true;
 	// Shapes held at zero: landmarks say nothing about gaze (eyeLook*).
 	bool fitGaze = false;
@@ -53,9 +61,10 @@ struct FitSettings {
 	{
 		FitSettings s;
 		s.initFrames = 1;
-		s.rounds = 10;
+		s.rounds = 20; // at 10 the contour had not settled (astronaut 2.02 % of the eye distance, 1.95 % at 20)
 		s.identityPrior = 1.0f;
 		s.expressionSparsity = 5.0f;
+		s.calibrationContourWeight = s.contourWeight; // the one frame is the whole fit
 		return s;
 	}
 };
@@ -113,13 +122,12 @@ private:
 
 	struct Point {
 		Eigen::Vector3f neutral;
-		Eigen::Vector3f normal; // of the neutral mesh
 		Basis3xE expression;
 		Basis3xI identity;
 		Eigen::Vector3f base; // neutral + identity·u
 	};
 
-	void updateBases(bool normals = false) noexcept; // normals: also the contour normals (slower)
+	void updateBases(bool ring = false) noexcept; // ring: also the vertices around the contour candidates (slower)
 	void shapePoints(const ExpressionVector &v) noexcept; // shape_ of the active points
 	void chooseContour() noexcept;
 	float poseStep(const Landmarks &q) noexcept; // returns the weighted squared error
@@ -133,8 +141,18 @@ private:
 
 	FitSettings settings_;
 	const FaceModel *model_ = nullptr; // outlives the fitter (the stage owns both)
-	// Triangles around each point (contour normals follow the identity): [pointTriangleStart_[p], [p+1]).
-	std::vector<int> pointTriangleStart_, pointTriangles_;
+	// The silhouette is that of the face as it is now: the normals of the contour candidates come
+	// from the vertices around them, deformed by this person's identity and this frame's expression.
+	struct RingVertex {
+		int vertex = 0;
+		Eigen::Vector3f base; // neutral + identity·u
+		Basis3xE expression;
+	};
+	std::vector<RingVertex> ring_;
+	std::vector<Eigen::Vector3f> ringShape_; // scratch: the ring vertices with this frame's expression
+	// Triangles around contour candidate k (as ring indices): [ringTriangleStart_[k], [k + 1]).
+	std::vector<int> ringTriangleStart_;
+	std::vector<std::array<int, 3>> ringTriangles_;
 	int width_ = 0, height_ = 0, identityCount_ = 0;
 	std::vector<Point> points_; // 68 landmark vertices, the contour rows, then 17 blended contour points
 	std::array<std::array<int, kMaxContourCandidates>, kNumContourLandmarks> contourPoints_ {};
@@ -142,6 +160,7 @@ private:
 	std::array<int, kNumLandmarks> active_ {}; // index into points_ for each landmark
 	int blendedFirst_ = 0; // index in points_ of the blended contour point of jaw landmark 0
 	std::array<float, kNumLandmarks> weight_ {};
+	ExpressionVector sparsityScale_ = ExpressionVector::Ones();
 	ExpressionVector lo_ = ExpressionVector::Zero(), hi_ = ExpressionVector::Ones(); // box; gaze held at 0
 
 	// State carried between frames.

@@ -30,6 +30,7 @@ struct Errors {
 	int expressionCount = 0;
 	double reprojectionPx = 0.0, jawPx = 0.0, innerPx = 0.0; // all 68; the 17 jaw ones; the other 51
 	int frames = 0;
+	int peopleOver2Deg = 0; // people with any angle of any scored frame more than 2° off
 	float expressionRmse() const { return static_cast<float>(std::sqrt(expressionSq / std::max(expressionCount, 1))); }
 	float meanAngle() const
 	{
@@ -58,6 +59,7 @@ Errors runCases(const FaceModel &model, int cases, const synth::PerformanceSetti
 		synth.newPerson();
 		fitter.reset();
 		const auto frames = synth.performance(60, ps);
+		float worst = 0.0f;
 		for (int f = 0; f < static_cast<int>(frames.size()); ++f) {
 			FitResult r;
 			const bool ok = fitter.fit(frames[f].landmarks, r);
@@ -68,6 +70,7 @@ Errors runCases(const FaceModel &model, int cases, const synth::PerformanceSetti
 			e.angleDeg.push_back(std::fabs(r.yawDeg - frames[f].pose.yawDeg));
 			e.angleDeg.push_back(std::fabs(r.pitchDeg - frames[f].pose.pitchDeg));
 			e.angleDeg.push_back(std::fabs(r.rollDeg - frames[f].pose.rollDeg));
+			worst = std::max({ worst, e.angleDeg.end()[-1], e.angleDeg.end()[-2], e.angleDeg.end()[-3] });
 			for (int j = 0; j < kNumExpressions; ++j)
 				if (model.expressionNames[j].rfind("eyeLook", 0) != 0) {
 					const double d = r.expression(j) - frames[f].expression(j);
@@ -85,6 +88,7 @@ Errors runCases(const FaceModel &model, int cases, const synth::PerformanceSetti
 			}
 			++e.frames;
 		}
+		e.peopleOver2Deg += worst > 2.0f;
 	}
 	e.reprojectionPx /= std::max(e.frames, 1);
 	e.jawPx /= std::max(e.frames, 1);
@@ -111,18 +115,20 @@ TEST(FaceFitAcceptance, RecoversPoseExpressionAndReprojectsAtTheNoiseLevel)
 	RecordProperty("angle_p95_deg", std::to_string(q95));
 	RecordProperty("angle_max_deg", std::to_string(worst));
 	RecordProperty("reprojection_px", std::to_string(e.reprojectionPx));
-	std::printf("100 cases, %d frames: angles mean %.2f°, 95%% %.2f°, max %.2f°; expression RMSE %.4f; reprojection "
-		    "%.3f px (jaw %.3f, the rest %.3f; noise alone: 1.25 px)\n",
-		    e.frames, mean, q95, worst, rmse, e.reprojectionPx, e.jawPx, e.innerPx);
+	RecordProperty("people_over_2_deg", std::to_string(e.peopleOver2Deg));
+	std::printf("100 cases, %d frames: angles mean %.2f°, 95%% %.2f°, max %.2f°, %d people over 2°; expression RMSE %.4f; "
+		    "reprojection %.3f px (jaw %.3f, the rest %.3f; noise alone: 1.25 px)\n",
+		    e.frames, mean, q95, worst, e.peopleOver2Deg, rmse, e.reprojectionPx, e.jawPx, e.innerPx);
 	EXPECT_EQ(e.frames, 100 * 30);
 	// What is reached (README), not the bounds, which the landmarks do not allow.
-	EXPECT_LE(mean, 0.7f);
-	EXPECT_LE(q95, 1.8f);
-	EXPECT_LE(rmse, 0.08f);
+	EXPECT_LE(mean, 0.55f);
+	EXPECT_LE(q95, 1.45f);
+	EXPECT_LE(e.peopleOver2Deg, 10); // 21 with the jaw at full weight while the person is learnt
+	EXPECT_LE(rmse, 0.075f);
 	// 1 px per coordinate is 1.25 px of distance on average. The 51 inner landmarks are fitted to
 	// that; the jaw, whose points slide along the silhouette, is not (README).
-	EXPECT_LE(e.innerPx, 1.4);
-	EXPECT_LE(e.reprojectionPx, 1.6);
+	EXPECT_LE(e.innerPx, 1.35);
+	EXPECT_LE(e.reprojectionPx, 1.55);
 }
 
 } // namespace

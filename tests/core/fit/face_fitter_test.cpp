@@ -119,10 +119,50 @@ TEST_F(FaceFitterTest, KnownPersonAndCameraExactLandmarks)
 	const double rmse = std::sqrt(expressionSq / weights);
 	std::printf("known person, exact landmarks: worst angle %.2f°, reprojection %.3f px, expression RMSE %.4f\n", worst, reprojection,
 		    rmse);
-	// What is left is ambiguity: other weights that give the same landmarks, not noise.
-	EXPECT_LE(rmse, 0.10);
+	// What is left is ambiguity: other weights that give the same landmarks, not noise. At one L1
+	// price for every shape it was 0.052: the shapes that barely move the landmarks stayed at 0.
+	EXPECT_LE(rmse, 0.048);
 	EXPECT_LE(worst, 1.5f);
 	EXPECT_LE(reprojection, 0.5);
+}
+
+TEST_F(FaceFitterTest, TheJawLandmarksSitOnTheSilhouetteOfTheOpenMouth)
+{
+	// An open jaw turns the chin's normals: the silhouette is that of the face as it is, not of the
+	// person's neutral face. Person and camera known, exact landmarks, head turned 25°.
+	synth::PerformanceSettings ps;
+	synth::FaceSynth synth(*model_, 5);
+	FitSettings fs;
+	FaceFitter fitter;
+	ASSERT_TRUE(fitter.configure(*model_, fs, ps.width, ps.height));
+	ExpressionVector v = ExpressionVector::Zero();
+	v(model_->expressionIndex("jawOpen")) = 0.9f;
+	double worstJaw = 0.0, meanJaw = 0.0;
+	for (int c = 0; c < 8; ++c) {
+		synth.newPerson();
+		IdentityVector u = IdentityVector::Zero();
+		for (int i = 0; i < model_->identityCount; ++i)
+			u(i) = synth.identity()[i];
+		fitter.reset();
+		fitter.setPerson(u, ps.focalPx);
+		synth::FacePose pose;
+		pose.yawDeg = c % 2 ? 25.0f : -25.0f;
+		pose.pitchDeg = c < 4 ? 10.0f : -10.0f;
+		const Landmarks q = synth.project(pose, v, ps);
+		FitResult r;
+		for (int f = 0; f < 5; ++f)
+			ASSERT_TRUE(fitter.fit(q, r));
+		double jaw = 0.0;
+		for (int l = 0; l < kNumContourLandmarks; ++l)
+			jaw += std::hypot(r.projected[l].x - q[l].x, r.projected[l].y - q[l].y) / kNumContourLandmarks;
+		worstJaw = std::max(worstJaw, jaw);
+		meanJaw += jaw / 8.0;
+		EXPECT_GT(r.expression(model_->expressionIndex("jawOpen")), 0.7f) << "person " << c;
+	}
+	std::printf("open jaw, turned head: jaw landmarks off by %.3f px on average, %.3f px for the worst person\n", meanJaw, worstJaw);
+	// With the neutral face's normals: 1.93 px on average, 4.31 px for the worst person.
+	EXPECT_LT(meanJaw, 0.5);
+	EXPECT_LT(worstJaw, 1.5);
 }
 
 TEST_F(FaceFitterTest, FitAllocatesNothingAfterConfigure)
