@@ -145,6 +145,8 @@ Status FaceFitter::configure(const FaceModel &model, const FitSettings &settings
 			ringTriangleStart_.push_back(static_cast<int>(ringTriangles_.size()));
 		}
 	ringShape_.assign(ring_.size(), Eigen::Vector3f::Zero());
+	ringShapeStamp_.assign(ring_.size(), 0);
+	ringStamp_ = 0;
 	blendedFirst_ = static_cast<int>(points_.size());
 	for (int j = 0; j < kNumContourLandmarks; ++j)
 		addPoint(model.landmarkVertices[j]);
@@ -218,34 +220,49 @@ void FaceFitter::chooseContour() noexcept
 {
 	if (!settings_.slidingContour)
 		return;
-	// The vertices around the candidates as they are this frame; only the shapes acting count.
+	// The vertices around the candidates as they are this frame, each worked out when first needed;
+	// only the shapes acting count.
 	std::array<int, kNumExpressions> acting {};
 	int actingCount = 0;
 	for (int e = 0; e < kNumExpressions; ++e)
 		if (expression_(e) != 0.0f)
 			acting[actingCount++] = e;
-	for (std::size_t i = 0; i < ring_.size(); ++i) {
-		Eigen::Vector3f x = ring_[i].base;
-		for (int a = 0; a < actingCount; ++a)
-			x += expression_(acting[a]) * ring_[i].expression.col(acting[a]);
-		ringShape_[i] = x;
+	if (++ringStamp_ == 0) { // wrapped: no stamp may look current
+		std::fill(ringShapeStamp_.begin(), ringShapeStamp_.end(), 0u);
+		ringStamp_ = 1;
 	}
+	const auto ringPoint = [&](int i) -> const Eigen::Vector3f & {
+		if (ringShapeStamp_[i] != ringStamp_) {
+			Eigen::Vector3f x = ring_[i].base;
+			for (int a = 0; a < actingCount; ++a)
+				x += expression_(acting[a]) * ring_[i].expression.col(acting[a]);
+			ringShape_[i] = x;
+			ringShapeStamp_[i] = ringStamp_;
+		}
+		return ringShape_[i];
+	};
 	std::array<Eigen::Vector3f, kMaxContourCandidates> pos, nrm;
-	int candidate = 0; // running index over every row's candidates
+	int rowFirst = 0; // index of the row's first candidate over every row's candidates
 	for (int j = 0; j < kNumContourLandmarks; ++j) {
 		const int n = contourCount_[j];
-		for (int c = 0; c < n; ++c, ++candidate) {
+		// From the front of the face to the first candidate facing away: the rest is not needed.
+		int seen = 0;
+		while (seen < n) {
+			const int c = seen++;
 			const Point &p = points_[contourPoints_[j][c]];
 			pos[c] = rotation_ * (p.base + p.expression * expression_) + translation_;
 			Eigen::Vector3f normal = Eigen::Vector3f::Zero(); // area-weighted, like the renderer's
-			for (int t = ringTriangleStart_[candidate]; t < ringTriangleStart_[candidate + 1]; ++t) {
+			for (int t = ringTriangleStart_[rowFirst + c]; t < ringTriangleStart_[rowFirst + c + 1]; ++t) {
 				const std::array<int, 3> &tri = ringTriangles_[t];
-				const Eigen::Vector3f &a = ringShape_[tri[0]];
-				normal += (ringShape_[tri[1]] - a).cross(ringShape_[tri[2]] - a);
+				const Eigen::Vector3f &a = ringPoint(tri[0]);
+				normal += (ringPoint(tri[1]) - a).cross(ringPoint(tri[2]) - a);
 			}
 			nrm[c] = rotation_ * normal.normalized();
+			if (nrm[c].dot(pos[c].normalized()) >= 0.0f)
+				break;
 		}
-		const ContourPoint cp = silhouettePoint(pos.data(), nrm.data(), n);
+		rowFirst += n;
+		const ContourPoint cp = silhouettePoint(pos.data(), nrm.data(), seen);
 		const Point &a = points_[contourPoints_[j][cp.first]];
 		const Point &b = points_[contourPoints_[j][std::min(cp.first + 1, n - 1)]];
 		Point &blend = points_[blendedFirst_ + j];

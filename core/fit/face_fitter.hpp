@@ -150,6 +150,8 @@ private:
 	};
 	std::vector<RingVertex> ring_;
 	std::vector<Eigen::Vector3f> ringShape_; // scratch: the ring vertices with this frame's expression
+	std::vector<unsigned> ringShapeStamp_; // ringShape_[i] is current when its stamp is ringStamp_
+	unsigned ringStamp_ = 0;
 	// Triangles around contour candidate k (as ring indices): [ringTriangleStart_[k], [k + 1]).
 	std::vector<int> ringTriangleStart_;
 	std::vector<std::array<int, 3>> ringTriangles_;

@@ -123,7 +123,7 @@ TEST(FaceFitAcceptance, RecoversPoseExpressionAndReprojectsAtTheNoiseLevel)
 	// What is reached (README), not the bounds, which the landmarks do not allow.
 	EXPECT_LE(mean, 0.55f);
 	EXPECT_LE(q95, 1.45f);
-	EXPECT_LE(e.peopleOver2Deg, 10); // 21 with the jaw at full weight while the person is learnt
+	EXPECT_LE(e.peopleOver2Deg, 10); // 22 with the jaw at 0.5 while the person is learnt
 	EXPECT_LE(rmse, 0.075f);
 	// 1 px per coordinate is 1.25 px of distance on average. The 51 inner landmarks are fitted to
 	// that; the jaw, whose points slide along the silhouette, is not (README).
