@@ -120,7 +120,8 @@ TEST(FaceFitAcceptance, RecoversPoseExpressionAndReprojectsAtTheNoiseLevel)
 		    "reprojection %.3f px (jaw %.3f, the rest %.3f; noise alone: 1.25 px)\n",
 		    e.frames, mean, q95, worst, e.peopleOver2Deg, rmse, e.reprojectionPx, e.jawPx, e.innerPx);
 	EXPECT_EQ(e.frames, 100 * 30);
-	// What is reached (README), not the bounds, which the landmarks do not allow.
+	// What is reached (README), not the bounds: those hold with the person known, not with
+	// the person learnt from the first second's landmarks.
 	EXPECT_LE(mean, 0.55f);
 	EXPECT_LE(q95, 1.45f);
 	EXPECT_LE(e.peopleOver2Deg, 10); // 22 with the jaw at 0.5 while the person is learnt
