@@ -143,6 +143,8 @@ private:
 	const FaceModel *model_ = nullptr; // outlives the fitter (the stage owns both)
 	// The silhouette is that of the face as it is now: the normals of the contour candidates come
 	// from the vertices around them, deformed by this person's identity and this frame's expression.
+	// 1,249 of them, 0.8 MB: the expression deltas are copied next to each vertex because reading
+	// them from the model, shape by shape, made a tracked frame slower (0.63 → 0.72 ms, 0.76 → 1.0).
 	struct RingVertex {
 		int vertex = 0;
 		Eigen::Vector3f base; // neutral + identity·u

@@ -120,7 +120,7 @@ TEST_F(FaceFitterTest, KnownPersonAndCameraExactLandmarks)
 	std::printf("known person, exact landmarks: worst angle %.2f°, reprojection %.3f px, expression RMSE %.4f\n", worst, reprojection,
 		    rmse);
 	// What is left is ambiguity: other weights that give the same landmarks, not noise. At one L1
-	// price for every shape it was 0.052: the shapes that barely move the landmarks stayed at 0.
+	// price for every shape (λ₁ 20) it was 0.053: the shapes that barely move the landmarks stayed at 0.
 	EXPECT_LE(rmse, 0.048);
 	EXPECT_LE(worst, 1.5f);
 	EXPECT_LE(reprojection, 0.5);
