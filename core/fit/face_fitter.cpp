@@ -152,15 +152,17 @@ Status FaceFitter::configure(const FaceModel &model, const FitSettings &settings
 		addPoint(model.landmarkVertices[j]);
 	for (int l = 0; l < kNumLandmarks; ++l)
 		weight_[l] = l <= ibug::kJawLast ? settings.contourWeight : 1.0f;
-	// λ₁ per shape in proportion to how far the shape moves the landmarks (the norm of their x, y
-	// displacements on the average face), relative to the average shape: eyeSquint pays 0.18 of
-	// the average, eyeBlink 0.67, jawOpen 6.3. At one price for all, a shape that moves the
-	// landmarks little never paid its way and stayed at 0.
+	// λ₁ per shape in proportion to how far the shape moves the landmark vertices (the norm of
+	// their 3D displacements on the average face), relative to the average shape: eyeSquint pays
+	// 0.15 of the average, eyeBlink 0.53, jawForward 1.7, jawOpen 6.4. At one price for all, a
+	// shape that moves the landmarks little never paid its way and stayed at 0. In 3D, not as seen
+	// from the front: priced by its x, y motion alone, jawForward cost 0.39 and stood in for a
+	// sideways jaw on a turned head (jawLeft 0.6 at 30° yaw was fitted as 0.01).
 	ExpressionVector reach;
 	for (int j = 0; j < kNumExpressions; ++j) {
 		float s2 = 0.0f;
 		for (int l = 0; l < kNumLandmarks; ++l)
-			s2 += points_[l].expression.col(j).head<2>().squaredNorm();
+			s2 += points_[l].expression.col(j).squaredNorm();
 		reach(j) = std::sqrt(s2);
 	}
 	sparsityScale_ = reach / std::max(reach.mean(), 1e-6f);

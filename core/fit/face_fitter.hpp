@@ -37,7 +37,7 @@ struct FitSettings {
 	// Priors, in px² per unit², for a face whose inter-ocular distance is 100 px (scaled with the face).
 	float expressionPrior = 2.0f;
 	// λ₁ of an L1 term λ₁·Σ c_j v_j (v ≥ 0): few shapes act at once. c_j is how far shape j moves
-	// the landmarks against the average shape, so λ₁ is the price of the average shape.
+	// the landmark vertices (in 3D) against the average shape, so λ₁ is the price of the average shape.
 	float expressionSparsity = 30.0f;
 	float temporalPrior = 4.0f;
 	// u ~ N(0, 1) against landmarks of σ px: the MAP weight is σ². 68-point detectors of this kind

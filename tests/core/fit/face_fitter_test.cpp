@@ -165,6 +165,45 @@ TEST_F(FaceFitterTest, TheJawLandmarksSitOnTheSilhouetteOfTheOpenMouth)
 	EXPECT_LT(worstJaw, 1.5);
 }
 
+TEST_F(FaceFitterTest, ASidewaysJawOnATurnedHeadIsNotTakenForAForwardOne)
+{
+	// Turned away, a jaw pushed sideways and one pushed forward move the chin alike on the image.
+	// The L1 price of a shape is how far it moves the landmark vertices in 3D: priced by what a
+	// frontal view sees, jawForward was the cheap stand-in (4 of these 8 people: sideways 0, forward
+	// up to 0.47). Person and camera known, exact landmarks.
+	synth::PerformanceSettings ps;
+	synth::FaceSynth synth(*model_, 7);
+	FitSettings fs;
+	FaceFitter fitter;
+	ASSERT_TRUE(fitter.configure(*model_, fs, ps.width, ps.height));
+	const int forward = model_->expressionIndex("jawForward");
+	float worstSideways = 1.0f, worstForward = 0.0f;
+	for (int c = 0; c < 8; ++c) {
+		synth.newPerson();
+		IdentityVector u = IdentityVector::Zero();
+		for (int i = 0; i < model_->identityCount; ++i)
+			u(i) = synth.identity()[i];
+		fitter.reset();
+		fitter.setPerson(u, ps.focalPx);
+		const int sideways = model_->expressionIndex(c % 2 ? "jawLeft" : "jawRight");
+		ExpressionVector v = ExpressionVector::Zero();
+		v(sideways) = 0.6f;
+		synth::FacePose pose;
+		pose.yawDeg = c < 4 ? 30.0f : -30.0f;
+		pose.pitchDeg = (c / 2) % 2 ? 10.0f : -10.0f;
+		// The jaw moves aside over 10 frames and is held for 10, as in a video.
+		FitResult r;
+		for (int f = 0; f < 20; ++f)
+			ASSERT_TRUE(fitter.fit(synth.project(pose, v * std::min(1.0f, f / 10.0f), ps), r));
+		worstSideways = std::min(worstSideways, r.expression(sideways));
+		worstForward = std::max(worstForward, r.expression(forward));
+		EXPECT_NEAR(r.expression(sideways), 0.6f, 0.15f) << "person " << c << ", " << model_->expressionNames[sideways];
+		EXPECT_LT(r.expression(forward), 0.1f) << "person " << c;
+	}
+	std::printf("sideways jaw 0.6, head turned 30°: fitted %.3f at the least, jawForward %.3f at the most\n", worstSideways,
+		    worstForward);
+}
+
 TEST_F(FaceFitterTest, FitAllocatesNothingAfterConfigure)
 {
 	synth::PerformanceSettings ps;
