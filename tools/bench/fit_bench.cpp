@@ -138,9 +138,7 @@ void appearanceInit(benchmark::State &state)
 	skin.lighting.row(0).setConstant(3.0f);
 	skin.lighting.row(2).setConstant(-1.0f);
 	skin.valid = true;
-	fit::IdentityVector u = fit::IdentityVector::Zero();
-	for (int i = 0; i < model->identityCount; ++i)
-		u(i) = synth.identity()[i];
+	const fit::IdentityVector u = synth.identityVector();
 	for (int k = 0; k < 3; ++k) {
 		fit::FitResult pose;
 		pose.rotation = fit::rotationFromEuler(frames[k].pose.yawDeg, frames[k].pose.pitchDeg, frames[k].pose.rollDeg);

@@ -24,6 +24,14 @@ void FaceSynth::setIdentity(std::span<const float> identity)
 	std::copy_n(identity.begin(), std::min(identity.size(), identity_.size()), identity_.begin());
 }
 
+fit::IdentityVector FaceSynth::identityVector() const noexcept
+{
+	fit::IdentityVector u = fit::IdentityVector::Zero();
+	for (std::size_t i = 0; i < identity_.size() && i < static_cast<std::size_t>(fit::kMaxIdentityModes); ++i)
+		u(static_cast<int>(i)) = identity_[i];
+	return u;
+}
+
 fit::ExpressionVector FaceSynth::randomExpression(int maxActiveShapes)
 {
 	std::uniform_real_distribution<float> u01;

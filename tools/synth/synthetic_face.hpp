@@ -43,6 +43,8 @@ public:
 	void newPerson();
 	void setIdentity(std::span<const float> identity);
 	const std::vector<float> &identity() const noexcept { return identity_; }
+	// The same, as the fitter takes it (FaceFitter::setPerson): the modes beyond the model's are 0.
+	fit::IdentityVector identityVector() const noexcept;
 
 	// The landmarks of one pose and expression (jaw on the silhouette of the deformed mesh).
 	Landmarks project(const FacePose &pose, const fit::ExpressionVector &expression, const PerformanceSettings &s);

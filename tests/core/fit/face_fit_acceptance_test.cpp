@@ -60,12 +60,8 @@ Errors runCases(const FaceModel &model, int cases, const synth::PerformanceSetti
 	for (int c = 0; c < cases; ++c) {
 		synth.newPerson();
 		fitter.reset();
-		if (personKnown) {
-			IdentityVector u = IdentityVector::Zero();
-			for (int i = 0; i < model.identityCount; ++i)
-				u(i) = synth.identity()[i];
-			fitter.setPerson(u, ps.focalPx);
-		}
+		if (personKnown)
+			fitter.setPerson(synth.identityVector(), ps.focalPx);
 		const auto frames = synth.performance(60, ps);
 		float worst = 0.0f;
 		for (int f = 0; f < static_cast<int>(frames.size()); ++f) {
@@ -104,19 +100,29 @@ Errors runCases(const FaceModel &model, int cases, const synth::PerformanceSetti
 	return e;
 }
 
-TEST(FaceFitAcceptance, RecoversPoseExpressionAndReprojectsAtTheNoiseLevel)
+class FaceFitAcceptance : public ::testing::Test
 {
-	if (kSanitized)
-		GTEST_SKIP() << "a statistical run: the Release build runs it";
-	if (!std::filesystem::exists(kFaceModel))
-		GTEST_SKIP() << kFaceModel << " not built (the native build imports it)";
-	auto file = nn::ModelFile::readFile(kFaceModel);
-	ASSERT_TRUE(file) << file.status().message();
-	auto model = FaceModel::load(*file);
-	ASSERT_TRUE(model) << model.status().message();
+protected:
+	void SetUp() override
+	{
+		if (kSanitized)
+			GTEST_SKIP() << "a statistical run: the Release build runs it";
+		if (!std::filesystem::exists(kFaceModel))
+			GTEST_SKIP() << kFaceModel << " not built (the native build imports it)";
+		auto file = nn::ModelFile::readFile(kFaceModel);
+		ASSERT_TRUE(file) << file.status().message();
+		auto model = FaceModel::load(*file);
+		ASSERT_TRUE(model) << model.status().message();
+		model_ = std::make_unique<FaceModel>(std::move(*model));
+	}
+	std::unique_ptr<FaceModel> model_;
+};
+
+TEST_F(FaceFitAcceptance, RecoversPoseExpressionAndReprojectsAtTheNoiseLevel)
+{
 	synth::PerformanceSettings ps; // 640×480, f = 600 px, yaw ±30°, pitch ±20°, roll ±15°, 1 px noise
 	const FitSettings fs; // the shipped settings: focal length and identity estimated
-	const Errors e = runCases(*model, 100, ps, fs, 2024);
+	const Errors e = runCases(*model_, 100, ps, fs, 2024);
 	const float rmse = e.expressionRmse(), mean = e.meanAngle(), q95 = e.quantileAngle(0.95), worst = e.quantileAngle(1.0);
 	RecordProperty("expression_rmse", std::to_string(rmse));
 	RecordProperty("angle_mean_deg", std::to_string(mean));
@@ -140,19 +146,11 @@ TEST(FaceFitAcceptance, RecoversPoseExpressionAndReprojectsAtTheNoiseLevel)
 	EXPECT_LE(e.reprojectionPx, 1.55);
 }
 
-TEST(FaceFitAcceptance, WithThePersonKnownTheAnglesAndReprojectionMeetTheIssuesBounds)
+TEST_F(FaceFitAcceptance, WithThePersonKnownTheAnglesAndReprojectionMeetTheIssuesBounds)
 {
-	if (kSanitized)
-		GTEST_SKIP() << "a statistical run: the Release build runs it";
-	if (!std::filesystem::exists(kFaceModel))
-		GTEST_SKIP() << kFaceModel << " not built (the native build imports it)";
-	auto file = nn::ModelFile::readFile(kFaceModel);
-	ASSERT_TRUE(file) << file.status().message();
-	auto model = FaceModel::load(*file);
-	ASSERT_TRUE(model) << model.status().message();
 	// The same 100 people, performances and noise; the true identity and focal length given.
 	const synth::PerformanceSettings ps;
-	const Errors e = runCases(*model, 100, ps, FitSettings {}, 2024, true);
+	const Errors e = runCases(*model_, 100, ps, FitSettings {}, 2024, true);
 	const float rmse = e.expressionRmse(), worst = e.quantileAngle(1.0);
 	std::printf("100 cases, person known: angles mean %.2f°, 95%% %.2f°, max %.2f°; expression RMSE %.4f; reprojection %.3f px "
 		    "(jaw %.3f, the rest %.3f)\n",

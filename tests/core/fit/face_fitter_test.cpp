@@ -99,10 +99,7 @@ TEST_F(FaceFitterTest, KnownPersonAndCameraExactLandmarks)
 	for (int c = 0; c < 20; ++c) {
 		fitter.reset();
 		synth.newPerson();
-		IdentityVector u = IdentityVector::Zero();
-		for (int i = 0; i < model_->identityCount; ++i)
-			u(i) = synth.identity()[i];
-		fitter.setPerson(u, ps.focalPx);
+		fitter.setPerson(synth.identityVector(), ps.focalPx);
 		for (const auto &f : synth.performance(10, ps)) {
 			FitResult r;
 			ASSERT_TRUE(fitter.fit(f.landmarks, r));
@@ -140,11 +137,8 @@ TEST_F(FaceFitterTest, TheJawLandmarksSitOnTheSilhouetteOfTheOpenMouth)
 	double worstJaw = 0.0, meanJaw = 0.0;
 	for (int c = 0; c < 8; ++c) {
 		synth.newPerson();
-		IdentityVector u = IdentityVector::Zero();
-		for (int i = 0; i < model_->identityCount; ++i)
-			u(i) = synth.identity()[i];
 		fitter.reset();
-		fitter.setPerson(u, ps.focalPx);
+		fitter.setPerson(synth.identityVector(), ps.focalPx);
 		synth::FacePose pose;
 		pose.yawDeg = c % 2 ? 25.0f : -25.0f;
 		pose.pitchDeg = c < 4 ? 10.0f : -10.0f;
@@ -180,11 +174,8 @@ TEST_F(FaceFitterTest, ASidewaysJawOnATurnedHeadIsNotTakenForAForwardOne)
 	float worstSideways = 1.0f, worstForward = 0.0f;
 	for (int c = 0; c < 8; ++c) {
 		synth.newPerson();
-		IdentityVector u = IdentityVector::Zero();
-		for (int i = 0; i < model_->identityCount; ++i)
-			u(i) = synth.identity()[i];
 		fitter.reset();
-		fitter.setPerson(u, ps.focalPx);
+		fitter.setPerson(synth.identityVector(), ps.focalPx);
 		const int sideways = model_->expressionIndex(c % 2 ? "jawLeft" : "jawRight");
 		ExpressionVector v = ExpressionVector::Zero();
 		v(sideways) = 0.6f;
