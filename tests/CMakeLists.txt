@@ -105,6 +105,20 @@ if(TARGET moodcam-models)
   add_dependencies(landmark_accuracy_test moodcam-models)
 endif()
 
+# Real faces against upstream face-api's figures: needs the converted model (native build), the test
+# photos (tools/setup.sh) and ../shared/faces; a host test (the reference is read with nlohmann-json).
+find_package(nlohmann_json 3 QUIET)
+if(nlohmann_json_FOUND AND NOT CMAKE_CROSSCOMPILING)
+  moodcam_test(real_face_landmarks_test
+    SOURCES core/face/real_face_landmarks_test.cpp
+    LIBS moodcam_core moodcam_platform_vision nlohmann_json::nlohmann_json ${OpenCV_LIBS}
+    TIMEOUT 600)
+  target_include_directories(real_face_landmarks_test PRIVATE ${OpenCV_INCLUDE_DIRS})
+  if(TARGET moodcam-models)
+    add_dependencies(real_face_landmarks_test moodcam-models)
+  endif()
+endif()
+
 moodcam_test(face_tracker_test
   SOURCES core/face/face_tracker_test.cpp
   LIBS moodcam_alloc_counter moodcam_core moodcam_platform_vision ${OpenCV_LIBS}

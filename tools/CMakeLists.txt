@@ -123,6 +123,11 @@ if(MOODCAM_MAKES_ASSETS)
   target_link_libraries(moodcam-demo-clip PRIVATE moodcam_train moodcam_platform_vision moodcam_core ${OpenCV_LIBS})
   target_include_directories(moodcam-demo-clip PRIVATE ${OpenCV_INCLUDE_DIRS})
 
+  # moodcam-frame-faces: the real test photos' faces framed as calls (the upstream reference's input).
+  add_executable(moodcam-frame-faces synth/moodcam_frame_faces.cpp)
+  target_link_libraries(moodcam-frame-faces PRIVATE moodcam_core nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+  target_include_directories(moodcam-frame-faces PRIVATE ${OpenCV_INCLUDE_DIRS})
+
   # The demo input: the astronaut photo talking (fit, scripted speech, re-rendered), with its truth.
   add_custom_command(
     OUTPUT ${MOODCAM_DEMO_CLIP} ${MOODCAM_DEMO_TRUTH}

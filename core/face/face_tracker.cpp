@@ -90,6 +90,7 @@ bool FaceTracker::acquire(const ImageView &frame, FaceSquare &square) noexcept
 	++detections_;
 	if (detector_.detect(frame, nullptr, &box, 1) < 1)
 		return false;
+	detectedBox_ = box;
 	square = squareFromDetection(box);
 	return true;
 }
@@ -120,7 +121,7 @@ void FaceTracker::process(const ImageView &frame, std::int64_t timestampNs, Face
 	FaceSquare square;
 	TrackState state = TrackState::Tracked;
 	if (tracking_) {
-		square = squareFromLandmarks(last_);
+		square = squareAround(boxAround(last_, framing_));
 	} else {
 		for (OneEuroFilter &f : filters_)
 			f.reset();
@@ -133,12 +134,16 @@ void FaceTracker::process(const ImageView &frame, std::int64_t timestampNs, Face
 	Landmarks raw;
 	float confidence = estimate(frame, square, raw);
 	if (state == TrackState::Detected && confidence >= settings_.minConfidence) {
-		// The detector's box frames the face differently from a track: refine once.
-		const FaceSquare refined = squareFromLandmarks(raw);
-		Landmarks again;
-		const float c = estimate(frame, refined, again);
-		if (c >= confidence)
-			raw = again, confidence = c, square = refined;
+		// The track keeps the detection's framing of the face; a box unlike face-api's detector's
+		// (out of its range) is brought to it and the face estimated again in that one.
+		framing_ = framingOf(detectedBox_, raw);
+		const FaceSquare refined = squareAround(boxAround(raw, framing_));
+		if (refined.x != square.x || refined.y != square.y || refined.side != square.side) {
+			Landmarks again;
+			const float c = estimate(frame, refined, again);
+			if (c >= confidence)
+				raw = again, confidence = c, square = refined;
+		}
 	} else if (state == TrackState::Tracked && ++framesSinceVerify_ >= settings_.verifyEveryFrames) {
 		// The network always draws a face; the detector confirms there is one near the track.
 		framesSinceVerify_ = 0;
@@ -175,7 +180,7 @@ void FaceTracker::locate(const ImageView &frame, FaceResult &out) noexcept
 		return;
 	Landmarks raw;
 	float confidence = estimate(frame, square, raw);
-	const FaceSquare refined = squareFromLandmarks(raw);
+	const FaceSquare refined = squareAround(boxAround(raw, framingOf(detectedBox_, raw)));
 	Landmarks again;
 	const float c = estimate(frame, refined, again);
 	if (c >= confidence)

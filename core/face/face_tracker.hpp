@@ -2,6 +2,7 @@
 // landmarks; 68 landmarks from the int8 network; a confidence; One Euro smoothing.
 #pragma once
 
+#include "core/face/face_crop.hpp"
 #include "core/face/face_detector.hpp"
 #include "core/face/landmark_estimator.hpp"
 #include "core/face/one_euro_filter.hpp"
@@ -52,6 +53,8 @@ private:
 	FaceTrackerSettings settings_;
 	bool tracking_ = false;
 	Landmarks last_ {};
+	FaceBox detectedBox_;
+	BoxFraming framing_ = kDetectorFraming; // the last detection's box around its landmarks
 	int framesSinceVerify_ = 0;
 	int missedVerifications_ = 0;
 	int detections_ = 0;

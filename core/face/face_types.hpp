@@ -23,10 +23,15 @@ struct FaceBox {
 };
 
 // The square region the landmark network sees, in frame pixels (may extend past the frame).
+// Only the pixels of [x0, x1) × [y0, y1) are read; the rest of the square is black, as face-api pads
+// its face box to a square. The default reads everything inside the frame.
 struct FaceSquare {
 	float x = 0.0f;
 	float y = 0.0f;
 	float side = 0.0f;
+	int x0 = -kUnbounded, y0 = -kUnbounded, x1 = kUnbounded, y1 = kUnbounded;
+
+	static constexpr int kUnbounded = 1 << 24;
 };
 
 using Landmarks = std::array<Point2f, kNumLandmarks>;

@@ -1,0 +1,161 @@
+// Our landmarks against upstream face-api's own pipeline (its detector, crop and float network, run
+// in node by tools/eval/) on every face of the real test photos framed as a 1280×720 call:
+// given upstream's box, and after 30 tracked frames of the photo held still.
+#include "core/face/face_crop.hpp"
+#include "core/face/face_tracker.hpp"
+#include "tests/support/face_photos.hpp"
+#include "tools/synth/call_framing.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+namespace moodcam {
+namespace {
+
+constexpr const char *kList = MOODCAM_SOURCE_DIR "/tests/data/real_faces/photos.json";
+// node tools/eval/faceapi.mjs --detector tiny on the frames moodcam-frame-faces writes.
+constexpr const char *kUpstream = MOODCAM_SOURCE_DIR "/tests/data/real_faces/framed_upstream.jsonl";
+
+struct UpstreamFace {
+	FaceBox box;
+	Landmarks landmarks {};
+	bool found = false;
+};
+
+// The upstream face nearest the frame centre, per framed image name.
+std::map<std::string, UpstreamFace> readUpstream(const char *path, float cx, float cy)
+{
+	std::map<std::string, UpstreamFace> faces;
+	std::ifstream in(path);
+	std::string line;
+	while (std::getline(in, line)) {
+		const auto j = nlohmann::json::parse(line, nullptr, false);
+		if (!j.is_object() || !j.contains("faces"))
+			continue;
+		std::string name = j.value("image", "");
+		name = name.substr(name.find_last_of('/') + 1);
+		name = name.substr(0, name.find_last_of('.'));
+		UpstreamFace best;
+		float bestD = 1e30f;
+		for (const auto &f : j["faces"]) {
+			const auto &b = f["box"];
+			const FaceBox box { b[0].get<float>(), b[1].get<float>(), b[2].get<float>(), b[3].get<float>() };
+			const float d = std::hypot(box.x + 0.5f * box.w - cx, box.y + 0.5f * box.h - cy);
+			if (d >= bestD)
+				continue;
+			bestD = d;
+			best.box = box;
+			best.found = true;
+			for (int i = 0; i < kNumLandmarks; ++i)
+				best.landmarks[i] = { f["landmarks"][i][0].get<float>(), f["landmarks"][i][1].get<float>() };
+		}
+		faces[name] = best;
+	}
+	return faces;
+}
+
+// Mean landmark distance as a share of upstream's inter-ocular distance.
+float meanError(const Landmarks &ours, const Landmarks &ref)
+{
+	float sum = 0.0f;
+	for (int i = 0; i < kNumLandmarks; ++i)
+		sum += std::hypot(ours[i].x - ref[i].x, ours[i].y - ref[i].y);
+	return sum / kNumLandmarks / interOcularDistance(ref);
+}
+
+// Upstream's detector, as a box it found: the tracker then frames and follows the face itself.
+class FixedDetector final : public FaceDetector
+{
+public:
+	int detect(const ImageView &, const FaceBox *roi, FaceBox *faces, int maxFaces) noexcept override
+	{
+		if (maxFaces < 1 || (roi && (box.x + 0.5f * box.w < roi->x || box.x + 0.5f * box.w > roi->x + roi->w)))
+			return 0;
+		faces[0] = box;
+		return 1;
+	}
+	FaceBox box;
+};
+
+class RealFaceLandmarks : public ::testing::Test
+{
+protected:
+	void SetUp() override
+	{
+		if (const std::string why = test::missingFaceAssets(); !why.empty())
+			GTEST_SKIP() << why;
+		photos_ = synth::readRealPhotos(kList, MOODCAM_ASSET_DIR, MOODCAM_SOURCE_DIR "/../shared");
+		ASSERT_FALSE(photos_.empty()) << kList;
+		upstream_ = readUpstream(kUpstream, 640.0f, 360.0f);
+		ASSERT_FALSE(upstream_.empty()) << kUpstream;
+		auto m = nn::ModelFile::readFile(test::landmarkModelPath());
+		ASSERT_TRUE(m) << m.status().message();
+		auto e = LandmarkEstimator::load(*m);
+		ASSERT_TRUE(e) << e.status().message();
+		estimator_ = std::move(*e);
+	}
+
+	std::vector<synth::RealPhoto> photos_;
+	std::map<std::string, UpstreamFace> upstream_;
+	std::unique_ptr<LandmarkEstimator> estimator_;
+};
+
+// The framing face-api uses is what the network was trained on: given upstream's own box, our int8
+// network sees the same crop and lands on the same points; held still, the track's own framing
+// (the detector box derived from the landmarks) keeps them there.
+TEST_F(RealFaceLandmarks, MatchUpstreamOnItsBoxAndAfterThirtyTrackedFrames)
+{
+	std::vector<float> first, tracked;
+	int faces = 0;
+	for (const auto &p : photos_) {
+		if (p.path.find("/shared/") != std::string::npos && !std::filesystem::exists(p.path))
+			GTEST_SKIP() << "no " << p.path << " (the shared folder beside the checkout)";
+		const cv::Mat img = cv::imread(p.path, cv::IMREAD_COLOR);
+		ASSERT_FALSE(img.empty()) << p.path;
+		for (int k = 0; k < static_cast<int>(p.faces.size()); ++k) {
+			const std::string name = synth::framedName(p.path, k);
+			const auto it = upstream_.find(name);
+			ASSERT_NE(it, upstream_.end()) << name << " is not in " << kUpstream;
+			if (!it->second.found)
+				continue; // upstream finds no face there: nothing to compare with
+			const cv::Mat frame = synth::frameAsCall(img, p.faces[k].box, 1.0f / 3.0f, cv::Size(1280, 720));
+			const ImageView view = test::viewOf(frame);
+			FixedDetector detector;
+			detector.box = it->second.box;
+			FaceTracker tracker(detector, *estimator_);
+			FaceResult r;
+			for (int f = 0; f <= 30; ++f) {
+				tracker.process(view, f * 33'333'333LL, r);
+				ASSERT_TRUE(r.found) << name << " frame " << f;
+				ASSERT_EQ(r.state, f == 0 ? TrackState::Detected : TrackState::Tracked) << name << " frame " << f;
+				if (f == 0)
+					first.push_back(meanError(r.landmarks, it->second.landmarks));
+			}
+			tracked.push_back(meanError(r.landmarks, it->second.landmarks));
+			std::printf("%-12s first frame %5.2f %%, tracked %5.2f %% of the eye distance\n", name.c_str(), 100 * first.back(),
+				    100 * tracked.back());
+			++faces;
+		}
+	}
+	ASSERT_GE(faces, 20);
+	for (const auto *e : { &first, &tracked }) {
+		float mean = 0.0f;
+		for (float v : *e)
+			mean += v;
+		mean /= static_cast<float>(e->size());
+		const float worst = *std::max_element(e->begin(), e->end());
+		std::printf("%s: mean %.2f %%, worst %.2f %% over %d faces\n", e == &first ? "first frame" : "tracked",
+			    100 * mean, 100 * worst, faces);
+		EXPECT_LE(mean, 0.03f);
+		EXPECT_LE(worst, 0.06f);
+	}
+}
+
+} // namespace
+} // namespace moodcam
