@@ -193,7 +193,37 @@ void FaceFitter::reset() noexcept
 	framesSeen_ = 0;
 	for (int l = 0; l < kNumLandmarks; ++l)
 		active_[l] = l;
+	neutralOffset_.fill(Eigen::Vector3f::Zero());
+	neutralSampleCount_ = 0;
 	updateBases(true);
+}
+
+void FaceFitter::sampleNeutral(const Landmarks &q) noexcept
+{
+	const int frames = std::min({ settings_.neutralFrames, settings_.initFrames, kMaxNeutralFrames });
+	if (frames <= 0 || framesSeen_ < settings_.initFrames - frames)
+		return;
+	// The image residual of each landmark with the expression at rest, taken back to the model at
+	// the point's depth: P = R·S + T, so a small image shift r is R^T·(r·z/f, 0) in the model.
+	const int k = neutralSampleCount_++;
+	for (int l = 0; l < kNumLandmarks; ++l) {
+		const Eigen::Vector3f p = rotation_ * points_[active_[l]].base + translation_;
+		const Eigen::Vector2f r(q[l].x - (focal_ * p.x() / p.z() + cx_), q[l].y - (focal_ * p.y() / p.z() + cy_));
+		const Eigen::Vector3f camera(r.x() * p.z() / focal_, r.y() * p.z() / focal_, 0.0f);
+		neutralSamples_[l][k] = rotation_.transpose() * camera;
+	}
+	if (framesSeen_ + 1 < settings_.initFrames)
+		return;
+	for (int l = 0; l < kNumLandmarks; ++l)
+		for (int c = 0; c < 3; ++c) {
+			std::array<float, kMaxNeutralFrames> v {};
+			for (int i = 0; i < neutralSampleCount_; ++i)
+				v[i] = neutralSamples_[l][i](c);
+			std::nth_element(v.begin(), v.begin() + neutralSampleCount_ / 2, v.begin() + neutralSampleCount_);
+			neutralOffset_[l](c) = v[neutralSampleCount_ / 2];
+		}
+	// What the expression held of the person's own face is theirs now: start the tracked one at rest.
+	expression_.setZero();
 }
 
 void FaceFitter::updateBases(bool ring) noexcept
@@ -214,7 +244,7 @@ void FaceFitter::shapePoints(const ExpressionVector &v) noexcept
 {
 	for (int l = 0; l < kNumLandmarks; ++l) {
 		const Point &p = points_[active_[l]];
-		shape_[l] = p.base + p.expression * v;
+		shape_[l] = p.base + neutralOffset_[l] + p.expression * v;
 	}
 }
 
@@ -571,8 +601,9 @@ bool FaceFitter::fit(const Landmarks &q, FitResult &out) noexcept
 		identityStep(q, true);
 		for (int k = 0; k < kFocalCandidates; ++k)
 			focalError_[k] += focalErrors[k];
-		++framesSeen_;
 		updateBases(true);
+		sampleNeutral(q);
+		++framesSeen_;
 	}
 	out.calibrated = calibrated();
 	previous_ = expression_;

@@ -54,6 +54,13 @@ struct FitSettings {
 	bool slidingContour = true;
 	// Shapes held at zero: landmarks say nothing about gaze (eyeLook*).
 	bool fitGaze = false;
+	// The person's neutral: over the last `neutralFrames` frames of the calibration, what the
+	// identity cannot explain of each landmark with the expression at rest (the median, so a word
+	// spoken meanwhile does not count) becomes part of the person's face. A real face's own shape,
+	// and where the landmark network draws its points (a jaw contour wider than the model's), are
+	// otherwise taken for an expression: a neutral portrait fitted as cheekPuff 0.8–1.0. The user
+	// is taken to be at rest in the first second; 0 turns it off.
+	int neutralFrames = 15;
 
 	// For one still photo: the person is learnt from that frame alone and time is no object, so
 	// more rounds and weaker priors (the identity prior at the 1 px² landmark noise level).
@@ -65,6 +72,7 @@ struct FitSettings {
 		s.identityPrior = 1.0f;
 		s.expressionSparsity = 5.0f;
 		s.calibrationContourWeight = s.contourWeight; // the one frame is the whole fit
+		s.neutralFrames = 0; // a photo's expression is what it shows, not the person's neutral
 		return s;
 	}
 };
@@ -127,6 +135,7 @@ private:
 		Eigen::Vector3f base; // neutral + identity·u
 	};
 
+	void sampleNeutral(const Landmarks &q) noexcept; // one calibration frame's offsets, the median at the last
 	void updateBases(bool ring = false) noexcept; // ring: also the vertices around the contour candidates (slower)
 	void shapePoints(const ExpressionVector &v) noexcept; // shape_ of the active points
 	void chooseContour() noexcept;
@@ -177,6 +186,13 @@ private:
 	bool tracking_ = false;
 	int framesSeen_ = 0;
 	float scale2_ = 1.0f; // (inter-ocular px / 100)², scales the priors with the face
+
+	// The person's neutral: per landmark, an offset (model space, cm) added to the landmark's point,
+	// and the samples of it over the calibration's last frames.
+	static constexpr int kMaxNeutralFrames = 30;
+	std::array<Eigen::Vector3f, kNumLandmarks> neutralOffset_ {};
+	std::array<std::array<Eigen::Vector3f, kMaxNeutralFrames>, kNumLandmarks> neutralSamples_ {};
+	int neutralSampleCount_ = 0;
 
 	// Identity normal equations accumulated over the first frames.
 	Eigen::Matrix<float, kMaxIdentityModes, kMaxIdentityModes> identityH_;

@@ -121,7 +121,11 @@ protected:
 TEST_F(FaceFitAcceptance, RecoversPoseExpressionAndReprojectsAtTheNoiseLevel)
 {
 	synth::PerformanceSettings ps; // 640×480, f = 600 px, yaw ±30°, pitch ±20°, roll ±15°, 1 px noise
-	const FitSettings fs; // the shipped settings: focal length and identity estimated
+	// The shipped settings (focal length and identity estimated) but for the person's neutral: the
+	// synthetic people speak and emote from their first frame, and their landmarks are the model's
+	// own, so there is no convention to learn and the truth is measured from the model's neutral.
+	FitSettings fs;
+	fs.neutralFrames = 0;
 	const Errors e = runCases(*model_, 100, ps, fs, 2024);
 	const float rmse = e.expressionRmse(), mean = e.meanAngle(), q95 = e.quantileAngle(0.95), worst = e.quantileAngle(1.0);
 	RecordProperty("expression_rmse", std::to_string(rmse));

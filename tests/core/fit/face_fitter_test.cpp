@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <random>
+#include <string>
 #include <cmath>
 #include <filesystem>
 #include <vector>
@@ -239,6 +241,82 @@ TEST_F(FaceFitterTest, RefusesWhatIsNotAFace)
 	FitSettings bad;
 	bad.rounds = 0;
 	EXPECT_FALSE(fitter.configure(*model_, bad, 640, 480));
+}
+
+} // namespace
+} // namespace moodcam::fit
+
+namespace moodcam::fit {
+namespace {
+
+// The largest fitted weight over frames 30..59 of a still, neutral face whose landmarks are drawn
+// wider at the cheeks and higher at the brows than the model's (as face-api's network draws a real
+// face), then the smile fitted when the same face smiles after the calibration.
+struct NeutralRun {
+	float largestAtRest = 0.0f;
+	std::string largestShape;
+	float smile = 0.0f;
+};
+
+NeutralRun runBiasedNeutral(const FaceModel &model, const FitSettings &fs)
+{
+	synth::PerformanceSettings ps;
+	synth::FaceSynth synth(model, 5);
+	synth.newPerson();
+	synth::FacePose pose;
+	pose.yawDeg = 6.0f, pose.pitchDeg = -4.0f;
+	FaceFitter fitter;
+	if (!fitter.configure(model, fs, ps.width, ps.height))
+		return {};
+	const int smileL = model.expressionIndex("mouthSmile_L"), smileR = model.expressionIndex("mouthSmile_R");
+	std::mt19937 rng(3);
+	std::normal_distribution<float> noise(0.0f, 0.5f);
+	NeutralRun run;
+	for (int f = 0; f < 90; ++f) {
+		ExpressionVector v = ExpressionVector::Zero();
+		if (f >= 60)
+			v(smileL) = v(smileR) = 0.6f;
+		Landmarks q = synth.project(pose, v, ps);
+		const float iod = std::hypot(q[45].x - q[36].x, q[45].y - q[36].y);
+		Point2f centre;
+		for (const Point2f &p : q)
+			centre.x += p.x / kNumLandmarks, centre.y += p.y / kNumLandmarks;
+		for (int l = 0; l < kNumLandmarks; ++l) {
+			if (l >= 3 && l <= 13) // the lower contour 10 % of the eye distance further out
+				q[l].x += 0.10f * iod * (q[l].x > centre.x ? 1.0f : -1.0f);
+			if (l >= 17 && l <= 26) // the brows 3 % higher
+				q[l].y -= 0.03f * iod;
+			q[l].x += noise(rng), q[l].y += noise(rng);
+		}
+		FitResult r;
+		if (!fitter.fit(q, r))
+			return {};
+		if (f >= 30 && f < 60)
+			for (int j = 0; j < kNumExpressions; ++j) {
+				const std::string &name = model.expressionNames[j];
+				if (name.rfind("eyeLook", 0) == 0 || name.rfind("eyeBlink", 0) == 0 || r.expression(j) <= run.largestAtRest)
+					continue;
+				run.largestAtRest = r.expression(j), run.largestShape = name;
+			}
+		if (f == 89)
+			run.smile = 0.5f * (r.expression(smileL) + r.expression(smileR));
+	}
+	return run;
+}
+
+TEST_F(FaceFitterTest, APersonsOwnShapeIsLearntAsTheirNeutral)
+{
+	FitSettings off;
+	off.neutralFrames = 0;
+	const NeutralRun without = runBiasedNeutral(*model_, off);
+	const NeutralRun with = runBiasedNeutral(*model_, FitSettings {});
+	std::printf("still neutral face, landmarks drawn wider: largest weight %.2f (%s) without the learnt neutral, %.2f (%s) "
+		    "with; a later smile 0.6 fitted as %.2f / %.2f\n",
+		    without.largestAtRest, without.largestShape.c_str(), with.largestAtRest, with.largestShape.c_str(), without.smile,
+		    with.smile);
+	EXPECT_GT(without.largestAtRest, 0.3f); // the convention alone reads as an expression
+	EXPECT_LE(with.largestAtRest, 0.2f);
+	EXPECT_GE(with.smile, 0.4f); // what the face does afterwards is still seen
 }
 
 } // namespace
