@@ -10,6 +10,7 @@ install(FILES ${PROJECT_SOURCE_DIR}/config/modules-load.d/moodcam.conf DESTINATI
 install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/LICENSE DESTINATION share/doc/moodcam)
 # The model file is the same for every CPU; a cross build takes the native build's.
 install(FILES ${MOODCAM_MODEL_DIR}/landmarks.mcm ${MOODCAM_MODEL_DIR}/face_model.mcm ${MOODCAM_MODEL_DIR}/expression_maps.mcm
+              ${MOODCAM_MODEL_DIR}/detector.mcm
         DESTINATION share/moodcam/models)
 # The face model is derived from ICT-FaceKit (MIT): its licence travels with it.
 install(FILES ${PROJECT_SOURCE_DIR}/../shared/assets/ict-face-model-light/LICENSE DESTINATION share/moodcam/models

@@ -9,6 +9,7 @@ add_library(moodcam_core STATIC
   composite/composite_stage.cpp
   composite/cpu_layers.cpp
   composite/face_layers.cpp
+  face/cnn_face_detector.cpp
   face/face_crop.cpp
   face/face_stage.cpp
   face/face_tracker.cpp
@@ -20,6 +21,7 @@ add_library(moodcam_core STATIC
   fit/posed_face.cpp
   input/button_actions.cpp
   input/button_press.cpp
+  nn/face_detector_net.cpp
   nn/landmark_net.cpp
   nn/mlp.cpp
   nn/model_file.cpp

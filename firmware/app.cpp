@@ -80,7 +80,7 @@ Status applyOverrides(const Options &o, Config &cfg)
 	if (o.expression)
 		MOODCAM_TRY(setExpression("--expression", *o.expression, cfg));
 	if (o.modelDir) {
-		for (std::string *file : { &cfg.models.landmarks, &cfg.models.faceModel, &cfg.models.expressionMaps })
+		for (std::string *file : { &cfg.models.landmarks, &cfg.models.faceModel, &cfg.models.expressionMaps, &cfg.models.detector })
 			*file = (std::filesystem::path(*o.modelDir) / std::filesystem::path(*file).filename()).string();
 	}
 	if (o.size) {

@@ -58,7 +58,8 @@ struct ModelsConfig {
 	std::string landmarks = "/usr/share/moodcam/models/landmarks.mcm";
 	std::string faceModel = "/usr/share/moodcam/models/face_model.mcm";
 	std::string expressionMaps = "/usr/share/moodcam/models/expression_maps.mcm";
-	std::string detector = "/usr/share/opencv4/lbpcascades/lbpcascade_frontalface_improved.xml";
+	// A .mcm model (the CNN) or an OpenCV .xml cascade.
+	std::string detector = "/usr/share/moodcam/models/detector.mcm";
 };
 
 enum class LogLevel { Error, Warn, Info, Debug };

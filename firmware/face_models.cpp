@@ -6,7 +6,7 @@
 #include "core/fit/fit_stage.hpp"
 #include "core/nn/model_file.hpp"
 #include "core/transform/transform_stage.hpp"
-#include "platform/vision/cascade_face_detector.hpp"
+#include "platform/vision/face_detectors.hpp"
 
 namespace moodcam {
 
@@ -18,7 +18,7 @@ Result<std::unique_ptr<Stage>> makeFaceStage(const ModelsConfig &models)
 	auto estimator = LandmarkEstimator::load(*file);
 	if (!estimator)
 		return estimator.status().withContext("landmarks off");
-	auto detector = CascadeFaceDetector::open(models.detector);
+	auto detector = openFaceDetector(models.detector);
 	if (!detector)
 		return detector.status().withContext("landmarks off");
 	return std::unique_ptr<Stage>(std::make_unique<FaceStage>(std::move(*detector), std::move(*estimator)));

@@ -23,6 +23,7 @@ target_include_directories(moodcam_platform_file PRIVATE ${OpenCV_INCLUDE_DIRS})
 add_library(moodcam_platform_vision STATIC
   vision/cascade_face_detector.cpp
   vision/cpu_compositor.cpp
+  vision/face_detectors.cpp
   vision/status_card.cpp
 )
 target_link_libraries(moodcam_platform_vision PUBLIC moodcam_core PRIVATE ${OpenCV_LIBS})

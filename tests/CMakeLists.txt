@@ -105,6 +105,18 @@ if(TARGET moodcam-models)
   add_dependencies(landmark_accuracy_test moodcam-models)
 endif()
 
+# Needs the converted detector model (native build) and the test photos (tools/setup.sh). Counts
+# operator new: its own binary.
+moodcam_test(cnn_face_detector_test
+  SOURCES core/face/cnn_face_detector_test.cpp
+  LIBS moodcam_alloc_counter moodcam_core moodcam_platform_vision ${OpenCV_LIBS}
+  LABEL qemu
+  TIMEOUT 900)
+target_include_directories(cnn_face_detector_test PRIVATE ${OpenCV_INCLUDE_DIRS})
+if(TARGET moodcam-detector-model)
+  add_dependencies(cnn_face_detector_test moodcam-detector-model moodcam-models)
+endif()
+
 # Real faces against upstream face-api's figures: needs the converted model (native build), the test
 # photos (tools/setup.sh) and ../shared/faces; a host test (the reference is read with nlohmann-json).
 find_package(nlohmann_json 3 QUIET)

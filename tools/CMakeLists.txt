@@ -24,6 +24,8 @@ set(MOODCAM_CALIBRATION_PHOTOS
   ${MOODCAM_FACE_API_DIR}/demo/sample4.jpg ${MOODCAM_FACE_API_DIR}/demo/sample5.jpg ${MOODCAM_FACE_API_DIR}/demo/sample6.jpg)
 set(MOODCAM_CALIBRATION_PHOTOS ${MOODCAM_CALIBRATION_PHOTOS} PARENT_SCOPE)
 set(MOODCAM_DETECTOR "/usr/share/opencv4/lbpcascades/lbpcascade_frontalface_improved.xml" CACHE FILEPATH "LBP face cascade")
+# The tools' default face detector: the CNN model the native build converts.
+set(MOODCAM_FACE_DETECTOR "${MOODCAM_MODEL_DIR}/detector.mcm")
 
 # OpenCV DNN form of the landmark network: the speed baseline and a cross-check of the float one.
 add_library(moodcam_opencv_baseline STATIC bench/opencv_landmark_net.cpp)
@@ -47,7 +49,7 @@ target_link_libraries(moodcam-landmarks PRIVATE moodcam_core moodcam_platform_vi
 target_include_directories(moodcam-landmarks PRIVATE ${OpenCV_INCLUDE_DIRS})
 install(TARGETS moodcam-landmarks RUNTIME DESTINATION bin)
 target_compile_definitions(moodcam-landmarks PRIVATE
-  MOODCAM_DEFAULT_MODEL="${MOODCAM_MODEL_DIR}/landmarks.mcm" MOODCAM_DEFAULT_DETECTOR="${MOODCAM_DETECTOR}")
+  MOODCAM_DEFAULT_MODEL="${MOODCAM_MODEL_DIR}/landmarks.mcm" MOODCAM_DEFAULT_DETECTOR="${MOODCAM_FACE_DETECTOR}")
 
 # moodcam-track: the 3D fit of a video or photo as CSV (and a mesh overlay).
 add_executable(moodcam-track track/moodcam_track.cpp)
@@ -55,7 +57,7 @@ target_link_libraries(moodcam-track PRIVATE moodcam_core moodcam_platform_vision
 target_include_directories(moodcam-track PRIVATE ${OpenCV_INCLUDE_DIRS})
 install(TARGETS moodcam-track RUNTIME DESTINATION bin)
 target_compile_definitions(moodcam-track PRIVATE
-  MOODCAM_DEFAULT_MODEL_DIR="${MOODCAM_MODEL_DIR}" MOODCAM_DEFAULT_DETECTOR="${MOODCAM_DETECTOR}")
+  MOODCAM_DEFAULT_MODEL_DIR="${MOODCAM_MODEL_DIR}" MOODCAM_DEFAULT_DETECTOR="${MOODCAM_FACE_DETECTOR}")
 
 # moodcam-health: the verdict over the journal or a log file (runs on the box, from its timer).
 add_library(moodcam_health_check STATIC health/health_check.cpp)
@@ -87,6 +89,30 @@ if(MOODCAM_MAKES_ASSETS)
     COMMENT "Converting the face-api landmark model"
     VERBATIM)
 
+  # face-api's TinyFaceDetector → detector.mcm, calibrated on real faces (the demo photos and the
+  # shared portraits).
+  add_executable(moodcam-convert-face-detector convert/convert_face_detector.cpp)
+  target_link_libraries(moodcam-convert-face-detector PRIVATE moodcam_core nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+  target_include_directories(moodcam-convert-face-detector PRIVATE ${OpenCV_INCLUDE_DIRS})
+  set(MOODCAM_DETECTOR_CALIBRATION_PHOTOS
+    ${MOODCAM_FACE_API_DIR}/demo/sample1.jpg ${MOODCAM_FACE_API_DIR}/demo/sample2.jpg ${MOODCAM_FACE_API_DIR}/demo/sample3.jpg
+    ${MOODCAM_FACE_API_DIR}/demo/sample4.jpg ${MOODCAM_FACE_API_DIR}/demo/sample5.jpg ${MOODCAM_FACE_API_DIR}/demo/sample6.jpg
+    ${PROJECT_SOURCE_DIR}/../shared/faces/obama.jpg ${PROJECT_SOURCE_DIR}/../shared/faces/biden.jpg)
+  add_custom_command(
+    OUTPUT ${MOODCAM_MODEL_DIR}/detector.mcm
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${MOODCAM_MODEL_DIR}
+    COMMAND moodcam-convert-face-detector
+      --manifest ${MOODCAM_FACE_API_DIR}/tiny_face_detector_model-weights_manifest.json
+      --weights ${MOODCAM_FACE_API_DIR}/tiny_face_detector_model.bin
+      --out ${MOODCAM_MODEL_DIR}/detector.mcm
+      ${MOODCAM_DETECTOR_CALIBRATION_PHOTOS}
+    DEPENDS moodcam-convert-face-detector
+      ${MOODCAM_FACE_API_DIR}/tiny_face_detector_model-weights_manifest.json ${MOODCAM_FACE_API_DIR}/tiny_face_detector_model.bin
+      ${MOODCAM_DETECTOR_CALIBRATION_PHOTOS}
+    COMMENT "Converting the face-api face detector model"
+    VERBATIM)
+  add_custom_target(moodcam-detector-model ALL DEPENDS ${MOODCAM_MODEL_DIR}/detector.mcm)
+
   # The 3D face model (ICT Face Model Light from ../shared/assets) → face_model.mcm.
   set(MOODCAM_FACE_MODEL_SOURCE "${PROJECT_SOURCE_DIR}/../shared/assets/ict-face-model-light" CACHE PATH "ICT Face Model folder")
   add_executable(moodcam-import-face convert/import_face_model.cpp)
@@ -116,7 +142,7 @@ if(MOODCAM_MAKES_ASSETS)
     COMMENT "Copying the trained expression maps"
     VERBATIM)
   add_custom_target(moodcam-models ALL DEPENDS ${MOODCAM_MODEL_DIR}/landmarks.mcm ${MOODCAM_MODEL_DIR}/face_model.mcm
-                                               ${MOODCAM_MODEL_DIR}/expression_maps.mcm)
+                                               ${MOODCAM_MODEL_DIR}/expression_maps.mcm ${MOODCAM_MODEL_DIR}/detector.mcm)
 
   # moodcam-demo-clip: the demo photo made to talk (the compositor re-renders a speech sequence), with a truth CSV.
   add_executable(moodcam-demo-clip synth/moodcam_demo_clip.cpp)
@@ -143,8 +169,10 @@ endif()
 if(MOODCAM_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_executable(moodcam-bench bench/moodcam_bench.cpp bench/convert_bench.cpp bench/io_bench.cpp bench/landmark_bench.cpp bench/fit_bench.cpp
-                 bench/transform_bench.cpp bench/composite_bench.cpp)
+                 bench/transform_bench.cpp bench/composite_bench.cpp
+                 bench/detector_bench.cpp)
   target_link_libraries(moodcam-bench PRIVATE moodcam_firmware moodcam_platform_vision moodcam_opencv_baseline moodcam_synthetic_face moodcam_train
                         opencv_stitching benchmark::benchmark)
   target_compile_definitions(moodcam-bench PRIVATE MOODCAM_MODEL_DIR="${MOODCAM_MODEL_DIR}" MOODCAM_ASSET_DIR="${MOODCAM_ASSET_DIR}")
+  target_compile_definitions(moodcam-bench PRIVATE MOODCAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()

@@ -34,6 +34,8 @@ readonly FACEAPI_TGZ_SHA256="0d77fffeef362ef9c0939cf6c567f3a2e8e177f114fa257a327
 declare -rA FACEAPI_FILES=(
     [face_landmark_68_model.bin]="4611ef65c87d836d03d684b30eec4d195d8b219fa1dd58fc58945831c6b9299b"
     [face_landmark_68_model-weights_manifest.json]="ca4886639f86e99b39fed0c155f81b63317225773bd9616716e887b0153389c9"
+    [tiny_face_detector_model.bin]="b7503ce7df31039b1c43316a9b865cab6a70dd748cc602d3fa28b551503c3871"
+    [tiny_face_detector_model-weights_manifest.json]="5d1af4849ac48d5b985f4a9b16010c512353ddd6fcc63d50fd0bc9e9e64296e5"
 )
 # demo photos inside the tarball (under package/demo/) -> sha256: calibration and accuracy tests
 declare -rA FACEAPI_DEMO=(

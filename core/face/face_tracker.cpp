@@ -86,10 +86,26 @@ void FaceTracker::reset() noexcept
 
 bool FaceTracker::acquire(const ImageView &frame, FaceSquare &square) noexcept
 {
-	FaceBox box;
+	constexpr int kMaxFaces = 8;
+	FaceBox boxes[kMaxFaces];
 	++detections_;
-	if (detector_.detect(frame, nullptr, &box, 1) < 1)
+	const int n = detector_.detect(frame, nullptr, boxes, kMaxFaces);
+	if (n < 1)
 		return false;
+	// Several people: the largest face near the centre, the one the call is about; a face of the
+	// same size at the frame's corner counts a quarter as much.
+	const float cx = 0.5f * static_cast<float>(frame.width), cy = 0.5f * static_cast<float>(frame.height);
+	const float halfDiagonal = std::hypot(cx, cy);
+	int best = 0;
+	float bestScore = -1.0f;
+	for (int i = 0; i < n; ++i) {
+		const FaceBox &b = boxes[i];
+		const float r = std::min(1.0f, std::hypot(b.x + 0.5f * b.w - cx, b.y + 0.5f * b.h - cy) / halfDiagonal);
+		const float score = b.area() * (1.0f - 0.75f * r);
+		if (score > bestScore)
+			bestScore = score, best = i;
+	}
+	const FaceBox box = boxes[best];
 	detectedBox_ = box;
 	square = squareFromDetection(box);
 	return true;
@@ -145,15 +161,19 @@ void FaceTracker::process(const ImageView &frame, std::int64_t timestampNs, Face
 				raw = again, confidence = c, square = refined;
 		}
 	} else if (state == TrackState::Tracked && ++framesSinceVerify_ >= settings_.verifyEveryFrames) {
-		// The network always draws a face; the detector confirms there is one near the track.
+		// The network always draws a face; the detector confirms there is one on the track: a face
+		// whose centre lies in the square. The whole frame is searched, as at detection: a CNN
+		// detector, trained on whole pictures, misses a face that fills a small search region.
 		framesSinceVerify_ = 0;
-		const FaceBox roi { square.x - 0.25f * square.side, square.y - 0.25f * square.side, 1.5f * square.side,
-				    1.5f * square.side };
-		FaceBox found;
-		if (detector_.detect(frame, &roi, &found, 1) > 0)
-			missedVerifications_ = 0;
-		else
-			++missedVerifications_;
+		constexpr int kMaxFaces = 8;
+		FaceBox found[kMaxFaces];
+		const int n = detector_.detect(frame, nullptr, found, kMaxFaces);
+		bool confirmed = false;
+		for (int i = 0; i < n && !confirmed; ++i) {
+			const float x = found[i].x + 0.5f * found[i].w, y = found[i].y + 0.5f * found[i].h;
+			confirmed = x >= square.x && x <= square.x + square.side && y >= square.y && y <= square.y + square.side;
+		}
+		missedVerifications_ = confirmed ? 0 : missedVerifications_ + 1;
 	}
 	if (missedVerifications_ > 0)
 		confidence *= missedVerifications_ >= settings_.maxMissedVerifications ? 0.0f : 0.75f;

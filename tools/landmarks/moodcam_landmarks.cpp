@@ -2,7 +2,7 @@
 // confidence (input pixels), "face": false when there is none; --draw OUT.png writes an overlay.
 #include "core/face/face_tracker.hpp"
 #include "core/nn/model_file.hpp"
-#include "platform/vision/cascade_face_detector.hpp"
+#include "platform/vision/face_detectors.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -27,7 +27,7 @@ struct Args {
 
 int usage(FILE *to)
 {
-	std::fprintf(to, "usage: moodcam-landmarks [--model FILE.mcm] [--detector CASCADE.xml] [--draw OUT.png] IMAGE...\n"
+	std::fprintf(to, "usage: moodcam-landmarks [--model FILE.mcm] [--detector DETECTOR.mcm|CASCADE.xml] [--draw OUT.png] IMAGE...\n"
 			 "Prints one JSON line per image: {\"image\", \"face\", \"box\", \"landmarks\", \"confidence\"}.\n"
 			 "With several images, --draw writes OUT-1.png, OUT-2.png, ...\n");
 	return to == stdout ? 0 : 2;
@@ -124,7 +124,7 @@ int main(int argc, char **argv)
 		std::fprintf(stderr, "moodcam-landmarks: error: %s\n", estimator.status().message().c_str());
 		return 1;
 	}
-	auto detector = CascadeFaceDetector::open(a.detector, CascadeSettings { 0.03f, 0.3f, 1.1, 4 });
+	auto detector = openFaceDetector(a.detector, DetectorUse::Photo);
 	if (!detector) {
 		std::fprintf(stderr, "moodcam-landmarks: error: %s\n", detector.status().message().c_str());
 		return 1;

@@ -9,7 +9,7 @@
 #include "core/fit/posed_face.hpp"
 #include "core/nn/model_file.hpp"
 #include "core/render/rasterizer.hpp"
-#include "platform/vision/cascade_face_detector.hpp"
+#include "platform/vision/face_detectors.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -41,7 +41,7 @@ struct Args {
 int usage(FILE *to)
 {
 	std::fprintf(to, "usage: moodcam-track VIDEO|IMAGE --out FILE.csv [--draw OUT] [--frames N] [--model landmarks.mcm]\n"
-			 "                     [--face-model face_model.mcm] [--detector CASCADE.xml]\n"
+			 "                     [--face-model face_model.mcm] [--detector DETECTOR.mcm|CASCADE.xml]\n"
 			 "Writes one CSV row per frame: time_s, face, yaw/pitch/roll_deg, tx/ty/tz_cm, focal_px,\n"
 			 "the 53 expression weights, reprojection_px. --draw writes the fitted mesh over the input.\n");
 	return to == stdout ? 0 : 2;
@@ -151,8 +151,7 @@ int main(int argc, char **argv)
 			fps = 30.0;
 	}
 	// Photos: faces of any size anywhere; video: the firmware's tracking settings.
-	auto detector = still ? CascadeFaceDetector::open(a.detector, CascadeSettings { 0.03f, 0.3f, 1.1, 4 })
-			      : CascadeFaceDetector::open(a.detector);
+	auto detector = openFaceDetector(a.detector, still ? DetectorUse::Photo : DetectorUse::Call);
 	if (!detector)
 		die(detector.status().message());
 	FaceTracker tracker(**detector, **estimator);

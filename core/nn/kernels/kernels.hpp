@@ -1,4 +1,4 @@
-// The int8-weight ops of the landmark network, one table per code path (reference, AVX2, NEON).
+// The int8-weight ops of the landmark and face detector networks, one table per code path.
 //
 // Quantisation terms (used by every op and path):
 //   activation   real = s_a · q,  q int16 (symmetric, zero point 0), one scale s_a per tensor
@@ -13,6 +13,10 @@
 //                (IEEE single precision, round-to-nearest-even conversion).
 //   add          q = saturate16(q_a + q_b) with equal scales; the optional second output is max(q, 0).
 //   fc output    real = float(acc) · (s_in · s_w[c]) in float32.
+//   leaky        leaky(q) = q for q ≥ 0, else (q · 3277 + 2^14) >> 15 (arithmetic shift): slope
+//                3277 / 2^15 ≈ 0.1, rounded half up, at the tensor's own scale. It is monotonic, so it
+//                commutes with max pooling and the detector pools first.
+//   accumulator bound, detector: cin ≤ 512 with |q_b| ≤ 2^24, so 512 · 32767 · 127 + 2^24 < 2^31.
 // All tensors are NHWC with channels innermost. 3×3 ops use TensorFlow "same" padding: stride 1
 // pads one pixel on each side; stride 2 on an even size pads one pixel at the bottom/right only.
 //
@@ -53,6 +57,16 @@ struct KernelSet {
 	// out[n] = float(Σ_k in[k] · w[n][k] + bias[n]) · scales[n].
 	void (*fullyConnectedS16)(const std::int16_t *in, int cin, const std::int16_t *packed, const std::int32_t *bias, int cout,
 				  const float *scales, float *out);
+
+	// Face detector ops.
+	// 3×3 conv, stride 1, 3 input channels, "valid" (no padding), no activation:
+	// in [h][w][3] → out [h-2][w-2][cout]; packed as for conv3x3S2S16 (k = (ky·3 + kx)·3 + ci).
+	void (*conv3x3ValidS16)(const std::int16_t *in, int h, int w, const std::int16_t *packed, const std::int32_t *bias, int cout,
+				const float *multipliers, std::int16_t *out);
+	// Max pool 2×2, stride 1 or 2, TF "same": out [ho][wo][c], ho = ceil(h / stride); the window
+	// of out (y, x) starts at (y·stride, x·stride) and skips rows/columns past the edge. With
+	// leaky, leaky() of the maximum. c a multiple of 16.
+	void (*maxPool2x2S16)(const std::int16_t *in, int h, int w, int c, int stride, bool leaky, std::int16_t *out);
 };
 
 const KernelSet &referenceKernels() noexcept;
@@ -66,5 +80,10 @@ const KernelSet &bestKernels() noexcept;
 inline std::int16_t saturate16(std::int32_t v) noexcept { return static_cast<std::int16_t>(v < -32768 ? -32768 : (v > 32767 ? 32767 : v)); }
 
 std::int16_t requantize(std::int32_t acc, float multiplier, bool relu) noexcept;
+
+inline std::int16_t leaky16(std::int16_t q) noexcept
+{
+	return q >= 0 ? q : static_cast<std::int16_t>((static_cast<std::int32_t>(q) * 3277 + (1 << 14)) >> 15);
+}
 
 } // namespace moodcam::nn

@@ -1,6 +1,7 @@
 // Our landmarks against upstream face-api's own pipeline (its detector, crop and float network, run
 // in node by tools/eval/) on every face of the real test photos framed as a 1280×720 call:
 // given upstream's box, and after 30 tracked frames of the photo held still.
+#include "core/face/cnn_face_detector.hpp"
 #include "core/face/face_crop.hpp"
 #include "core/face/face_tracker.hpp"
 #include "tests/support/face_photos.hpp"
@@ -55,6 +56,8 @@ std::map<std::string, UpstreamFace> readUpstream(const char *path, float cx, flo
 			for (int i = 0; i < kNumLandmarks; ++i)
 				best.landmarks[i] = { f["landmarks"][i][0].get<float>(), f["landmarks"][i][1].get<float>() };
 		}
+		// The frame is centred on the face: upstream's nearest being far off means it missed this one.
+		best.found = best.found && bestD < 100.0f;
 		faces[name] = best;
 	}
 	return faces;
@@ -101,6 +104,11 @@ protected:
 		estimator_ = std::move(*e);
 	}
 
+	// Every framed face that upstream finds, through a tracker on detectorFor(upstream face): mean
+	// ≤ 3 %, worst ≤ 6 % of the eye distance on the first frame and after 30 tracked ones.
+	template <typename DetectorFor>
+	void compare(DetectorFor detectorFor);
+
 	std::vector<synth::RealPhoto> photos_;
 	std::map<std::string, UpstreamFace> upstream_;
 	std::unique_ptr<LandmarkEstimator> estimator_;
@@ -109,7 +117,25 @@ protected:
 // The framing face-api uses is what the network was trained on: given upstream's own box, our int8
 // network sees the same crop and lands on the same points; held still, the track's own framing
 // (the detector box derived from the landmarks) keeps them there.
+// Our detector, then our own tracking: the whole front end as the box runs it.
+TEST_F(RealFaceLandmarks, OurDetectorAndTrackMatchUpstream)
+{
+	auto detector = CnnFaceDetector::open(MOODCAM_MODEL_DIR "/detector.mcm");
+	ASSERT_TRUE(detector) << detector.status().message();
+	compare([&](const UpstreamFace &) -> FaceDetector & { return **detector; });
+}
+
 TEST_F(RealFaceLandmarks, MatchUpstreamOnItsBoxAndAfterThirtyTrackedFrames)
+{
+	FixedDetector fixed;
+	compare([&](const UpstreamFace &u) -> FaceDetector & {
+		fixed.box = u.box;
+		return fixed;
+	});
+}
+
+template <typename DetectorFor>
+void RealFaceLandmarks::compare(DetectorFor detectorFor)
 {
 	std::vector<float> first, tracked;
 	int faces = 0;
@@ -126,9 +152,7 @@ TEST_F(RealFaceLandmarks, MatchUpstreamOnItsBoxAndAfterThirtyTrackedFrames)
 				continue; // upstream finds no face there: nothing to compare with
 			const cv::Mat frame = synth::frameAsCall(img, p.faces[k].box, 1.0f / 3.0f, cv::Size(1280, 720));
 			const ImageView view = test::viewOf(frame);
-			FixedDetector detector;
-			detector.box = it->second.box;
-			FaceTracker tracker(detector, *estimator_);
+			FaceTracker tracker(detectorFor(it->second), *estimator_);
 			FaceResult r;
 			for (int f = 0; f <= 30; ++f) {
 				tracker.process(view, f * 33'333'333LL, r);

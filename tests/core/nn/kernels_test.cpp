@@ -163,6 +163,76 @@ TEST_P(KernelPathTest, PoolAndFullyConnectedMatchReference)
 		ASSERT_EQ(fa[i], fb[i]) << "output " << i; // exact float equality is the point
 }
 
+TEST_P(KernelPathTest, Conv3x3ValidMatchesReference)
+{
+	// The detector's input sizes (after the crop to whole cells), odd and tiny ones.
+	for (auto [h, w, cout] : { std::tuple { 64, 416, 16 }, { 35, 37, 16 }, { 3, 3, 16 }, { 6, 11, 8 }, { 9, 7, 32 } }) {
+		const auto in = activations(static_cast<std::size_t>(h) * w * 3);
+		const auto wt = weights(static_cast<std::size_t>(cout) * 27);
+		const auto bias = biases(cout);
+		const auto mult = multipliers(cout);
+		std::vector<std::int16_t> pr(ref_.pointwisePackedSize(cout, 27)), pf(fast_->pointwisePackedSize(cout, 27));
+		ref_.packPointwise(wt.data(), cout, 27, pr.data());
+		fast_->packPointwise(wt.data(), cout, 27, pf.data());
+		std::vector<std::int16_t> a(static_cast<std::size_t>(h - 2) * (w - 2) * cout), b(a.size(), 7);
+		ref_.conv3x3ValidS16(in.data(), h, w, pr.data(), bias.data(), cout, mult.data(), a.data());
+		fast_->conv3x3ValidS16(in.data(), h, w, pf.data(), bias.data(), cout, mult.data(), b.data());
+		ASSERT_EQ(a, b) << h << "×" << w << " cout " << cout;
+	}
+}
+
+TEST_P(KernelPathTest, MaxPoolMatchesReference)
+{
+	for (auto [h, w, c] :
+	     { std::tuple { 414, 62, 16 }, { 207, 31, 32 }, { 13, 13, 512 }, { 8, 13, 512 }, { 1, 1, 16 }, { 5, 2, 48 } }) {
+		for (int stride : { 1, 2 })
+			for (bool leaky : { false, true }) {
+				const auto in = activations(static_cast<std::size_t>(h) * w * c);
+				const int ho = (h + stride - 1) / stride, wo = (w + stride - 1) / stride;
+				std::vector<std::int16_t> a(static_cast<std::size_t>(ho) * wo * c), b(a.size(), 7);
+				ref_.maxPool2x2S16(in.data(), h, w, c, stride, leaky, a.data());
+				fast_->maxPool2x2S16(in.data(), h, w, c, stride, leaky, b.data());
+				ASSERT_EQ(a, b) << h << "×" << w << " c " << c << " stride " << stride << " leaky " << leaky;
+			}
+	}
+}
+
+TEST_P(KernelPathTest, LeakyIsExactOverTheWholeInt16Range)
+{
+	// All 65536 values, as 16 channels of 4096 pixels: a 1×1 pool window is the identity.
+	std::vector<std::int16_t> in(65536), a(in.size()), b(in.size());
+	for (int i = 0; i < 65536; ++i)
+		in[i] = static_cast<std::int16_t>(i - 32768);
+	ref_.maxPool2x2S16(in.data(), 1, 4096, 16, 2, true, a.data());
+	fast_->maxPool2x2S16(in.data(), 1, 4096, 16, 2, true, b.data());
+	// Stride 2 keeps even pixels; check those against the scalar definition too.
+	for (int x = 0; x < 2048; ++x)
+		for (int ch = 0; ch < 16; ++ch) {
+			const std::int16_t m = std::max(in[(2 * x) * 16 + ch], in[(2 * x + 1) * 16 + ch]);
+			ASSERT_EQ(a[x * 16 + ch], leaky16(m));
+		}
+	ASSERT_EQ(std::vector<std::int16_t>(a.begin(), a.begin() + 2048 * 16), std::vector<std::int16_t>(b.begin(), b.begin() + 2048 * 16));
+}
+
+TEST_P(KernelPathTest, DetectorHeadMatchesReference)
+{
+	// conv8: 512 → 25 padded to 32, per cell through the fully connected op, at int16 extremes.
+	const auto in = activations(169 * 512);
+	const auto w = weights(32 * 512);
+	const auto bias = biases(32);
+	const auto scales = multipliers(32);
+	std::vector<std::int16_t> pr(ref_.pointwisePackedSize(32, 512)), pf(fast_->pointwisePackedSize(32, 512));
+	ref_.packPointwise(w.data(), 32, 512, pr.data());
+	fast_->packPointwise(w.data(), 32, 512, pf.data());
+	for (int p = 0; p < 169; ++p) {
+		float fa[32], fb[32];
+		ref_.fullyConnectedS16(in.data() + p * 512, 512, pr.data(), bias.data(), 32, scales.data(), fa);
+		fast_->fullyConnectedS16(in.data() + p * 512, 512, pf.data(), bias.data(), 32, scales.data(), fb);
+		for (int i = 0; i < 32; ++i)
+			ASSERT_EQ(fa[i], fb[i]) << "cell " << p << " output " << i;
+	}
+}
+
 INSTANTIATE_TEST_SUITE_P(Paths, KernelPathTest, ::testing::ValuesIn(kPaths), [](const auto &info) { return std::string(info.param.name); });
 
 TEST(ReferenceKernels, RequantisationRoundsHalfToEvenAndClamps)
@@ -191,6 +261,32 @@ TEST(ReferenceKernels, DepthwiseUsesTensorFlowSamePadding)
 	k.depthwiseConv3x3S16(in.data(), 4, 4, 16, 1, packed.data(), mult.data(), out1.data());
 	EXPECT_EQ(out1[0], 4);
 	EXPECT_EQ(out1[(1 * 4 + 1) * 16], 9);
+}
+
+TEST(ReferenceKernels, LeakyAndMaxPoolFollowTheirDefinitions)
+{
+	EXPECT_EQ(leaky16(100), 100);
+	EXPECT_EQ(leaky16(0), 0);
+	EXPECT_EQ(leaky16(-10), -1); // -10 · 3277 / 2^15 = -1.0001 → -1
+	EXPECT_EQ(leaky16(-5), -1); // -0.50005 → -1
+	EXPECT_EQ(leaky16(-4), 0); // -0.4 → 0
+	EXPECT_EQ(leaky16(-32768), -3277);
+	// "same" 2×2 pooling of a 3×3 single-value-per-pixel image (16 channels alike): stride 2 gives
+	// 2×2, the last row/column pooling one row/column; stride 1 keeps 3×3.
+	const KernelSet &k = referenceKernels();
+	std::vector<std::int16_t> in(9 * 16);
+	for (int p = 0; p < 9; ++p)
+		for (int ch = 0; ch < 16; ++ch)
+			in[p * 16 + ch] = static_cast<std::int16_t>(p == 4 ? -100 : p);
+	std::vector<std::int16_t> out2(4 * 16), out1(9 * 16);
+	k.maxPool2x2S16(in.data(), 3, 3, 16, 2, false, out2.data());
+	EXPECT_EQ(out2[0], 3); // max(0, 1, 3, -100)
+	EXPECT_EQ(out2[1 * 16], 5); // max(2, 5)
+	EXPECT_EQ(out2[2 * 16], 7); // max(6, 7)
+	EXPECT_EQ(out2[3 * 16], 8);
+	k.maxPool2x2S16(in.data(), 3, 3, 16, 1, true, out1.data());
+	EXPECT_EQ(out1[8 * 16], 8);
+	EXPECT_EQ(out1[4 * 16], 8); // max(-100, 5, 7, 8)
 }
 
 TEST(KernelSelection, BestIsTheFastestAvailable)

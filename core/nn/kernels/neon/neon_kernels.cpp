@@ -1,10 +1,12 @@
-// NEON path of the landmark-network ops (aarch64): 16×16→32-bit multiply-accumulate, the same
+// NEON path of the network ops (aarch64): 16×16→32-bit multiply-accumulate, the same
 // requantisation as the reference (one float multiply, clamp, round-half-even), so bit-exact.
 #include "core/nn/kernels/kernels.hpp"
 #include "core/nn/kernels/patch.hpp"
 
 #if defined(__aarch64__)
 #include <arm_neon.h>
+
+#include <cstring>
 
 namespace moodcam::nn {
 
@@ -205,9 +207,70 @@ void fullyConnectedS16(const std::int16_t *in, int cin, const std::int16_t *pack
 	}
 }
 
+// The 27 inputs under output pixel (y, x) of the "valid" 3×3 conv: three runs of 9 contiguous
+// values (kx, channel), one per kernel row.
+inline void gatherValidPatch(const std::int16_t *in, int w, int y, int x, std::int16_t *patch)
+{
+	for (int ky = 0; ky < 3; ++ky)
+		std::memcpy(patch + ky * 9, in + (static_cast<std::size_t>(y + ky) * w + x) * 3, 9 * sizeof(std::int16_t));
+	patch[27] = 0;
+}
+
+void conv3x3ValidS16(const std::int16_t *in, int h, int w, const std::int16_t *packed, const std::int32_t *bias, int cout,
+		     const float *multipliers, std::int16_t *out)
+{
+	const float32x4_t lo = vdupq_n_f32(-32768.0f);
+	const int ho = h - 2, wo = w - 2;
+	std::int16_t patch[2][28];
+	for (int y = 0; y < ho; ++y) {
+		std::int16_t *row = out + static_cast<std::size_t>(y) * wo * cout;
+		int x = 0;
+		for (; x + 2 <= wo; x += 2) {
+			gatherValidPatch(in, w, y, x, patch[0]);
+			gatherValidPatch(in, w, y, x + 1, patch[1]);
+			const std::int16_t *xs[2] = { patch[0], patch[1] };
+			std::int16_t *o[2] = { row + static_cast<std::size_t>(x) * cout, row + static_cast<std::size_t>(x + 1) * cout };
+			pointwisePixels<2>(xs, o, 27, packed, bias, cout, multipliers, lo);
+		}
+		for (; x < wo; ++x) {
+			gatherValidPatch(in, w, y, x, patch[0]);
+			const std::int16_t *xs[1] = { patch[0] };
+			std::int16_t *o[1] = { row + static_cast<std::size_t>(x) * cout };
+			pointwisePixels<1>(xs, o, 27, packed, bias, cout, multipliers, lo);
+		}
+	}
+}
+
+// leaky16 as max(q, vqrdmulh(q, 3277)): that is (q · 3277 + 2^14) >> 15 (no saturation with
+// this factor), ≤ q for q ≥ 0 and > q for q < 0.
+inline int16x8_t leaky16x8(int16x8_t v) { return vmaxq_s16(v, vqrdmulhq_n_s16(v, 3277)); }
+
+void maxPool2x2S16(const std::int16_t *in, int h, int w, int c, int stride, bool leaky, std::int16_t *out)
+{
+	const int ho = (h + stride - 1) / stride, wo = (w + stride - 1) / stride;
+	for (int y = 0; y < ho; ++y) {
+		const int y0 = y * stride, y1 = y0 + 1 < h ? y0 + 1 : y0;
+		for (int x = 0; x < wo; ++x) {
+			const int x0 = x * stride, x1 = x0 + 1 < w ? x0 + 1 : x0;
+			// A window cut by the edge repeats its first row/column: the maximum is unchanged.
+			const std::int16_t *a = in + (static_cast<std::size_t>(y0) * w + x0) * c;
+			const std::int16_t *b = in + (static_cast<std::size_t>(y0) * w + x1) * c;
+			const std::int16_t *d = in + (static_cast<std::size_t>(y1) * w + x0) * c;
+			const std::int16_t *e = in + (static_cast<std::size_t>(y1) * w + x1) * c;
+			std::int16_t *o = out + (static_cast<std::size_t>(y) * wo + x) * c;
+			for (int ch = 0; ch < c; ch += 8) {
+				const int16x8_t m = vmaxq_s16(vmaxq_s16(vld1q_s16(a + ch), vld1q_s16(b + ch)),
+							      vmaxq_s16(vld1q_s16(d + ch), vld1q_s16(e + ch)));
+				vst1q_s16(o + ch, leaky ? leaky16x8(m) : m);
+			}
+		}
+	}
+}
+
 const KernelSet kNeon {
-	"neon",	      pointwisePackedSize, packPointwise, depthwisePackedSize, packDepthwise,	  pointwiseConvS16,
-	conv3x3S2S16, depthwiseConv3x3S16, addS16,	  globalAvgPoolS16,    fullyConnectedS16,
+	"neon",	       pointwisePackedSize, packPointwise, depthwisePackedSize, packDepthwise,	   pointwiseConvS16,
+	conv3x3S2S16,  depthwiseConv3x3S16, addS16,	   globalAvgPoolS16,	fullyConnectedS16, conv3x3ValidS16,
+	maxPool2x2S16,
 };
 
 } // namespace

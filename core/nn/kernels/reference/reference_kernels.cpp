@@ -1,6 +1,7 @@
-// The naive definition of every landmark-network op; the fast paths are tested against it.
+// The naive definition of every network op; the fast paths are tested against it.
 #include "core/nn/kernels/kernels.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace moodcam::nn {
@@ -120,9 +121,44 @@ void fullyConnectedS16(const std::int16_t *in, int cin, const std::int16_t *w, c
 	}
 }
 
+void conv3x3ValidS16(const std::int16_t *in, int h, int w, const std::int16_t *wt, const std::int32_t *bias, int cout,
+		     const float *multipliers, std::int16_t *out)
+{
+	const int ho = h - 2, wo = w - 2;
+	for (int y = 0; y < ho; ++y)
+		for (int x = 0; x < wo; ++x)
+			for (int n = 0; n < cout; ++n) {
+				std::int32_t acc = bias[n];
+				for (int ky = 0; ky < 3; ++ky)
+					for (int kx = 0; kx < 3; ++kx)
+						for (int ci = 0; ci < 3; ++ci)
+							acc += static_cast<std::int32_t>(in[((y + ky) * w + x + kx) * 3 + ci]) *
+							       wt[n * 27 + (ky * 3 + kx) * 3 + ci];
+				out[(static_cast<std::size_t>(y) * wo + x) * cout + n] = requantize(acc, multipliers[n], false);
+			}
+}
+
+void maxPool2x2S16(const std::int16_t *in, int h, int w, int c, int stride, bool leaky, std::int16_t *out)
+{
+	const int ho = (h + stride - 1) / stride, wo = (w + stride - 1) / stride;
+	for (int y = 0; y < ho; ++y)
+		for (int x = 0; x < wo; ++x)
+			for (int ch = 0; ch < c; ++ch) {
+				std::int16_t m = -32768;
+				for (int dy = 0; dy < 2; ++dy)
+					for (int dx = 0; dx < 2; ++dx) {
+						const int iy = y * stride + dy, ix = x * stride + dx;
+						if (iy < h && ix < w)
+							m = std::max(m, in[(static_cast<std::size_t>(iy) * w + ix) * c + ch]);
+					}
+				out[(static_cast<std::size_t>(y) * wo + x) * c + ch] = leaky ? leaky16(m) : m;
+			}
+}
+
 const KernelSet kReference {
-	"reference",  pointwisePackedSize, packPointwise, depthwisePackedSize, packDepthwise,	  pointwiseConvS16,
-	conv3x3S2S16, depthwiseConv3x3S16, addS16,	  globalAvgPoolS16,    fullyConnectedS16,
+	"reference",   pointwisePackedSize, packPointwise, depthwisePackedSize, packDepthwise,	   pointwiseConvS16,
+	conv3x3S2S16,  depthwiseConv3x3S16, addS16,	   globalAvgPoolS16,	fullyConnectedS16, conv3x3ValidS16,
+	maxPool2x2S16,
 };
 
 } // namespace

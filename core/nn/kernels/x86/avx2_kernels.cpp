@@ -1,4 +1,4 @@
-// AVX2 path of the landmark-network ops: 16-bit pairs through vpmaddwd, the same requantisation as
+// AVX2 path of the network ops: 16-bit pairs through vpmaddwd, the same requantisation as
 // the reference (one float multiply, clamp, round-half-even conversion), so results are bit-exact.
 // This file alone is built with -mavx2; the table is offered only when the CPU reports AVX2.
 #include "core/nn/kernels/kernels.hpp"
@@ -111,6 +111,8 @@ void pointwisePixels(const std::int16_t *const *x, std::int16_t *const *out, int
 	int n = 0;
 	for (; n + 32 <= cout; n += 32)
 		pointwisePass<P, 4>(x, out, kp, packed, bias, mult, n, lo);
+	for (; n + 16 <= cout; n += 16)
+		pointwisePass<P, 2>(x, out, kp, packed, bias, mult, n, lo);
 	for (; n < cout; n += 8)
 		pointwisePass<P, 1>(x, out, kp, packed, bias, mult, n, lo);
 }
@@ -251,9 +253,77 @@ void fullyConnectedS16(const std::int16_t *in, int cin, const std::int16_t *pack
 	}
 }
 
+// The 27 inputs under output pixel (y, x) of the "valid" 3×3 conv: three runs of 9 contiguous
+// values (kx, channel), one per kernel row; patch[27] = 0 pairs the last value.
+inline void gatherValidPatch(const std::int16_t *in, int w, int y, int x, std::int16_t *patch)
+{
+	for (int ky = 0; ky < 3; ++ky)
+		std::memcpy(patch + ky * 9, in + (static_cast<std::size_t>(y + ky) * w + x) * 3, 9 * sizeof(std::int16_t));
+	patch[27] = 0;
+}
+
+void conv3x3ValidS16(const std::int16_t *in, int h, int w, const std::int16_t *packed, const std::int32_t *bias, int cout,
+		     const float *multipliers, std::int16_t *out)
+{
+	constexpr int kP = 4;
+	const __m256 lo = _mm256_set1_ps(-32768.0f);
+	const int ho = h - 2, wo = w - 2;
+	alignas(32) std::int16_t patch[kP][32];
+	for (int y = 0; y < ho; ++y) {
+		std::int16_t *row = out + static_cast<std::size_t>(y) * wo * cout;
+		int x = 0;
+		for (; x + kP <= wo; x += kP) {
+			const std::int16_t *xs[kP];
+			std::int16_t *o[kP];
+			for (int p = 0; p < kP; ++p) {
+				gatherValidPatch(in, w, y, x + p, patch[p]);
+				xs[p] = patch[p];
+				o[p] = row + static_cast<std::size_t>(x + p) * cout;
+			}
+			pointwisePixels<kP>(xs, o, 27, packed, bias, cout, multipliers, lo);
+		}
+		for (; x < wo; ++x) {
+			gatherValidPatch(in, w, y, x, patch[0]);
+			const std::int16_t *xs[1] = { patch[0] };
+			std::int16_t *o[1] = { row + static_cast<std::size_t>(x) * cout };
+			pointwisePixels<1>(xs, o, 27, packed, bias, cout, multipliers, lo);
+		}
+	}
+}
+
+// leaky16 as max(q, mulhrs(q, 3277)): vpmulhrsw is (q · 3277 + 2^14) >> 15, which is ≤ q for
+// q ≥ 0 and > q for q < 0.
+inline __m256i leaky16x16(__m256i v) { return _mm256_max_epi16(v, _mm256_mulhrs_epi16(v, _mm256_set1_epi16(3277))); }
+
+void maxPool2x2S16(const std::int16_t *in, int h, int w, int c, int stride, bool leaky, std::int16_t *out)
+{
+	const int ho = (h + stride - 1) / stride, wo = (w + stride - 1) / stride;
+	for (int y = 0; y < ho; ++y) {
+		const int y0 = y * stride, y1 = y0 + 1 < h ? y0 + 1 : y0;
+		for (int x = 0; x < wo; ++x) {
+			const int x0 = x * stride, x1 = x0 + 1 < w ? x0 + 1 : x0;
+			// A window cut by the edge repeats its first row/column: the maximum is unchanged.
+			const std::int16_t *a = in + (static_cast<std::size_t>(y0) * w + x0) * c;
+			const std::int16_t *b = in + (static_cast<std::size_t>(y0) * w + x1) * c;
+			const std::int16_t *d = in + (static_cast<std::size_t>(y1) * w + x0) * c;
+			const std::int16_t *e = in + (static_cast<std::size_t>(y1) * w + x1) * c;
+			std::int16_t *o = out + (static_cast<std::size_t>(y) * wo + x) * c;
+			for (int ch = 0; ch < c; ch += 16) {
+				const __m256i m =
+					_mm256_max_epi16(_mm256_max_epi16(_mm256_loadu_si256(reinterpret_cast<const __m256i *>(a + ch)),
+									  _mm256_loadu_si256(reinterpret_cast<const __m256i *>(b + ch))),
+							 _mm256_max_epi16(_mm256_loadu_si256(reinterpret_cast<const __m256i *>(d + ch)),
+									  _mm256_loadu_si256(reinterpret_cast<const __m256i *>(e + ch))));
+				_mm256_storeu_si256(reinterpret_cast<__m256i *>(o + ch), leaky ? leaky16x16(m) : m);
+			}
+		}
+	}
+}
+
 const KernelSet kAvx2 {
-	"avx2",	      pointwisePackedSize, packPointwise, depthwisePackedSize, packDepthwise,	  pointwiseConvS16,
-	conv3x3S2S16, depthwiseConv3x3S16, addS16,	  globalAvgPoolS16,    fullyConnectedS16,
+	"avx2",	       pointwisePackedSize, packPointwise, depthwisePackedSize, packDepthwise,	   pointwiseConvS16,
+	conv3x3S2S16,  depthwiseConv3x3S16, addS16,	   globalAvgPoolS16,	fullyConnectedS16, conv3x3ValidS16,
+	maxPool2x2S16,
 };
 
 } // namespace
