@@ -21,7 +21,7 @@ for want in ./usr/bin/moodcam ./usr/bin/moodcam-health ./usr/bin/moodcam-landmar
     ./usr/lib/systemd/system/moodcam-health.timer ./usr/lib/udev/rules.d/99-moodcam.rules \
     ./usr/lib/modprobe.d/moodcam-v4l2loopback.conf ./usr/lib/modules-load.d/moodcam.conf \
     ./usr/share/moodcam/models/landmarks.mcm ./usr/share/moodcam/models/face_model.mcm ./usr/share/moodcam/models/face_model.mcm.LICENSE \
-    ./usr/share/moodcam/models/expression_maps.mcm \
+    ./usr/share/moodcam/models/expression_maps.mcm ./usr/share/moodcam/models/detector.mcm \
     ./usr/share/doc/moodcam/README.md; do
     grep -qxF "$want" <<<"$files" || { echo "FAIL: $want is not in $(basename "$deb")"; status=1; }
 done
