@@ -112,8 +112,10 @@ TEST_F(FaceTrackerTest, DetectsOnceThenFollowsAMovingFace)
 		if (i == 0)
 			firstNoseX = r.landmarks[ibug::kNoseTip].x;
 	}
-	EXPECT_EQ(detector.fullSearches, 1);
-	EXPECT_EQ(detector.verifications, 39 / FaceTrackerSettings {}.verifyEveryFrames);
+	// One detection, then a confirming search of the frame every 10th tracked frame.
+	EXPECT_EQ(tracker.detections(), 1);
+	EXPECT_EQ(detector.fullSearches, 1 + 39 / FaceTrackerSettings {}.verifyEveryFrames);
+	EXPECT_EQ(detector.verifications, 0);
 	// 39 frames × 3 px to the right; the smoothing may trail by about a frame.
 	EXPECT_NEAR(r.landmarks[ibug::kNoseTip].x - firstNoseX, 117.0f, 6.0f);
 }
