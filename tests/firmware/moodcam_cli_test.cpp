@@ -322,7 +322,7 @@ TEST(MoodcamCli, BadExpressionMapsTurnOnlyTheTransformOff)
 		GTEST_SKIP() << "needs the converted models (native build)";
 	TempDir dir;
 	std::filesystem::create_directories(dir / "m");
-	for (const char *f : { "landmarks.mcm", "face_model.mcm" })
+	for (const char *f : { "landmarks.mcm", "detector.mcm", "face_model.mcm" })
 		std::filesystem::copy_file(std::string(MOODCAM_MODEL_DIR "/") + f, dir / (std::string("m/") + f));
 	{
 		std::ofstream bad(dir / "m/expression_maps.mcm", std::ios::binary);
@@ -345,6 +345,7 @@ TEST(MoodcamCli, MissingFaceModelTurnsOnlyTheFitOff)
 	TempDir dir;
 	std::filesystem::create_directories(dir / "m");
 	std::filesystem::copy_file(MOODCAM_MODEL_DIR "/landmarks.mcm", dir / "m/landmarks.mcm");
+	std::filesystem::copy_file(MOODCAM_MODEL_DIR "/detector.mcm", dir / "m/detector.mcm");
 	const ProcessResult r = runMoodcam({ "--frames", "3", "--size", "64x48", "--model-dir", dir / "m", "--output", "null", "--stats" });
 	ASSERT_EQ(r.exitCode, 0) << r.err;
 	EXPECT_NE(r.err.find("warning: 3D fit off: model '" + (dir / "m/face_model.mcm") + "': cannot open"), std::string::npos) << r.err;

@@ -25,8 +25,7 @@ struct CallFraming {
 
 // The face box centred in a width × height frame, its height `faceFraction` of the frame's; what
 // lies outside the photo is black. Area resampling when shrinking, so no aliasing on big photos.
-inline cv::Mat frameAsCall(const cv::Mat &photo, const FaceBox &face, float faceFraction, cv::Size size,
-			   CallFraming *framing = nullptr)
+inline cv::Mat frameAsCall(const cv::Mat &photo, const FaceBox &face, float faceFraction, cv::Size size, CallFraming *framing = nullptr)
 {
 	const double scale = faceFraction * size.height / face.h;
 	const double cx = face.x + 0.5 * face.w, cy = face.y + 0.5 * face.h;

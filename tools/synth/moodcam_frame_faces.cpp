@@ -45,7 +45,9 @@ int main(int argc, char **argv)
 		}
 	}
 	if (list.empty() || out.empty() || !(fraction > 0.0f && fraction <= 1.0f)) {
-		std::fprintf(stderr, "usage: moodcam-frame-faces --list photos.json --assets DIR --shared DIR --out DIR [--fraction F] [--size WxH]\n");
+		std::fprintf(
+			stderr,
+			"usage: moodcam-frame-faces --list photos.json --assets DIR --shared DIR --out DIR [--fraction F] [--size WxH]\n");
 		return 2;
 	}
 	const auto photos = moodcam::synth::readRealPhotos(list, assets, shared);

@@ -106,8 +106,7 @@ protected:
 
 	// Every framed face that upstream finds, through a tracker on detectorFor(upstream face): mean
 	// ≤ 3 %, worst ≤ 6 % of the eye distance on the first frame and after 30 tracked ones.
-	template <typename DetectorFor>
-	void compare(DetectorFor detectorFor);
+	template <typename DetectorFor> void compare(DetectorFor detectorFor);
 
 	std::vector<synth::RealPhoto> photos_;
 	std::map<std::string, UpstreamFace> upstream_;
@@ -134,8 +133,7 @@ TEST_F(RealFaceLandmarks, MatchUpstreamOnItsBoxAndAfterThirtyTrackedFrames)
 	});
 }
 
-template <typename DetectorFor>
-void RealFaceLandmarks::compare(DetectorFor detectorFor)
+template <typename DetectorFor> void RealFaceLandmarks::compare(DetectorFor detectorFor)
 {
 	std::vector<float> first, tracked;
 	int faces = 0;
@@ -174,8 +172,8 @@ void RealFaceLandmarks::compare(DetectorFor detectorFor)
 			mean += v;
 		mean /= static_cast<float>(e->size());
 		const float worst = *std::max_element(e->begin(), e->end());
-		std::printf("%s: mean %.2f %%, worst %.2f %% over %d faces\n", e == &first ? "first frame" : "tracked",
-			    100 * mean, 100 * worst, faces);
+		std::printf("%s: mean %.2f %%, worst %.2f %% over %d faces\n", e == &first ? "first frame" : "tracked", 100 * mean,
+			    100 * worst, faces);
 		EXPECT_LE(mean, 0.03f);
 		EXPECT_LE(worst, 0.06f);
 	}

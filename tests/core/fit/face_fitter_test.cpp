@@ -7,10 +7,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <random>
-#include <string>
 #include <cmath>
 #include <filesystem>
+#include <random>
+#include <string>
 #include <vector>
 
 namespace moodcam::fit {
