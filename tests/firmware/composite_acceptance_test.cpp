@@ -32,6 +32,7 @@ std::unique_ptr<Stage> landmarkStage(int width, int height)
 {
 	ModelsConfig models;
 	models.landmarks = MOODCAM_MODEL_DIR "/landmarks.mcm";
+	models.detector = MOODCAM_MODEL_DIR "/detector.mcm";
 	auto stage = makeFaceStage(models);
 	if (!stage)
 		return nullptr;
