@@ -13,6 +13,7 @@ add_library(moodcam_firmware STATIC
   resilient_source.cpp
   service_monitor.cpp
   stats_report.cpp
+  trace_writer.cpp
 )
 target_link_libraries(moodcam_firmware
   PUBLIC moodcam_core moodcam_platform_fake moodcam_platform_file moodcam_platform_system moodcam_platform_vision moodcam_platform_v4l2 Threads::Threads

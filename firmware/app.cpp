@@ -10,9 +10,11 @@
 #include "firmware/platform_factory.hpp"
 #include "firmware/service_monitor.hpp"
 #include "firmware/stats_report.hpp"
+#include "firmware/trace_writer.hpp"
 #include "platform/api/clock.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -140,11 +142,13 @@ int runApp(const std::vector<std::string> &args)
 
 	// A missing or broken model turns the effect off, never the camera: frames pass through.
 	Pipeline pipeline;
+	const std::array<std::string, fit::kNumExpressions> *shapeNames = nullptr; // the trace's v columns
 	if (auto face = makeFaceStage(cfg.models); face) {
 		if (Status s = pipeline.addStage(std::move(face.value())); !s)
 			return fail(kExitUsage, s);
 		if (auto fit = makeFitStage(cfg.models); fit) {
 			const fit::FaceModel &model = fit.value()->model(); // the stage, and so the model, lives in the pipeline
+			shapeNames = &model.expressionNames;
 			if (Status s = pipeline.addStage(std::move(fit.value())); !s)
 				return fail(kExitUsage, s);
 			if (auto transform = makeTransformStage(cfg.models, cfg.effect, model, &controls.target); transform) {
@@ -200,7 +204,13 @@ int runApp(const std::vector<std::string> &args)
 	// The service manager hears READY=1 once frames flow, and watchdog pings only while they do.
 	const std::unique_ptr<ServiceNotifier> notifier = makeNotifier();
 	ServiceMonitor monitor(*notifier, *healthLog, loop, controls, { static_cast<double>(cfg.log.healthIntervalS), 1.0 });
-	loop.setObserver(&monitor);
+	loop.addObserver(&monitor);
+	TraceWriter trace;
+	if (options.trace) {
+		if (Status s = trace.open(*options.trace, shapeNames, pipeline.outputDelay() > 0, in.fps); !s)
+			return fail(kExitOutput, s);
+		loop.addObserver(&trace);
+	}
 	// A box without buttons wired (no GPIO chip) is fine; a chip that is there but refuses is not.
 	auto buttons = ButtonControl::start(cfg.buttons, controls);
 	if (!buttons) {
@@ -221,6 +231,7 @@ int runApp(const std::vector<std::string> &args)
 		buttons.value()->stop();
 	notifier->stopping();
 	const Status closed = sink.value()->close();
+	const Status traced = trace.close();
 	healthLog->event(ServiceEvent::Stopped, ran ? "done" : ran.message().c_str());
 
 	if (options.stats)
@@ -229,6 +240,8 @@ int runApp(const std::vector<std::string> &args)
 		return fail(kExitRuntime, ran);
 	if (!closed)
 		return fail(kExitOutput, closed);
+	if (!traced)
+		return fail(kExitOutput, traced);
 	info(cfg, "done: " + std::to_string(loop.counters().framesOut.load()) + " frames written" +
 			  (gStopSignal.load() ? " (stopped by signal)" : ""));
 	return kExitOk;

@@ -167,8 +167,8 @@ Status FrameLoop::run()
 		ctx.frame = &lease.frame();
 		ctx.delayed = held ? &held.frame() : nullptr;
 		pipeline_.process(ctx, clock_);
-		if (observer_)
-			observer_->onFrame(ctx, clock_.nowNs());
+		for (int i = 0; i < observerCount_; ++i)
+			observers_[i]->onFrame(ctx, clock_.nowNs());
 		if (!delaying) {
 			send(lease);
 			continue;

@@ -60,8 +60,15 @@ public:
 	// Sizes the frame pool for the source's frames. The source must be open.
 	Status configure(const FrameLoopSettings &settings);
 
-	// Optional; set before run().
-	void setObserver(FrameObserver *observer) noexcept { observer_ = observer; }
+	// Optional, up to kMaxObservers, called in the order added; add before run().
+	static constexpr int kMaxObservers = 2;
+	bool addObserver(FrameObserver *observer) noexcept
+	{
+		if (!observer || observerCount_ >= kMaxObservers)
+			return false;
+		observers_[observerCount_++] = observer;
+		return true;
+	}
 
 	// Runs until the source ends, maxFrames, requestStop() or a fatal error. Returns that error
 	// (a read or write error, see FrameLoopSettings), or ok. Once per FrameLoop.
@@ -95,7 +102,8 @@ private:
 	std::atomic<bool> stop_ { false };
 	std::atomic<bool> failed_ { false };
 	bool ran_ = false;
-	FrameObserver *observer_ = nullptr;
+	FrameObserver *observers_[kMaxObservers] = {};
+	int observerCount_ = 0;
 	std::atomic<std::int64_t> newestSequence_ { -1 };
 	ErrorText failure_;
 	LoopCounters counters_;

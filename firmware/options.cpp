@@ -9,6 +9,7 @@ const char *usageText() noexcept
 {
 	return "usage: moodcam [--config FILE] [--input SOURCE] [--output SINK] [--frames N]\n"
 	       "               [--expression NAME] [--size WxH] [--model-dir DIR] [--side-by-side] [--stats]\n"
+	       "               [--trace FILE.csv]\n"
 	       "               [--help] [--version]\n"
 	       "  --config FILE      settings (TOML); default /etc/moodcam/moodcam.toml if it exists\n"
 	       "  --input SOURCE     video file, image, folder of images, or test-pattern\n"
@@ -18,7 +19,8 @@ const char *usageText() noexcept
 	       "  --size WxH         frame size of the pipeline; 0x0 keeps the input's size\n"
 	       "  --model-dir DIR    read the model files named in [models] from DIR instead\n"
 	       "  --side-by-side     write the input and the output next to each other (twice as wide)\n"
-	       "  --stats            at exit, print one JSON object with frame counts, FPS and per-stage times\n";
+	       "  --stats            at exit, print one JSON object with frame counts, FPS and per-stage times\n"
+	       "  --trace FILE.csv   one row per frame: face, pose, tracked and mapped expression, what went out and why\n";
 }
 
 namespace {
@@ -74,6 +76,11 @@ Result<Options> parseOptions(const std::vector<std::string> &args)
 			if (value.empty())
 				return invalidArgument("--model-dir '': must name a folder");
 			o.modelDir = value;
+		} else if (flag == "--trace") {
+			MOODCAM_TRY(takeValue());
+			if (value.empty())
+				return invalidArgument("--trace '': must name a file");
+			o.trace = value;
 		} else if (flag == "--expression") {
 			MOODCAM_TRY(takeValue());
 			o.expression = value;

@@ -18,6 +18,7 @@ struct Options {
 	std::optional<std::string> expression;
 	std::optional<std::pair<int, int>> size;
 	std::optional<std::string> modelDir; // replaces the folder of every [models] file but the detector
+	std::optional<std::string> trace; // one CSV row per frame that goes out
 	bool stats = false;
 	bool sideBySide = false; // the output shows the input on the left, the result on the right
 	bool help = false;

@@ -25,6 +25,7 @@ Status CompositeStage::configure(const PipelineSettings &settings)
 	fadeStep_ = fadeFrames > 1.0 ? static_cast<float>(1.0 / fadeFrames) : 1.0f;
 	fade_ = 0.0f;
 	heldConfidence_ = 0.0f;
+	heldFace_ = false;
 	lastAppearance_ = nullptr;
 	composited_ = original_ = late_ = failed_ = 0;
 	return Status::ok();
@@ -34,7 +35,9 @@ void CompositeStage::process(FrameContext &ctx) noexcept
 {
 	const float confidence = ctx.face.found ? ctx.face.confidence : 0.0f;
 	const float heldConfidence = heldConfidence_;
+	const bool heldFace = heldFace_;
 	heldConfidence_ = confidence;
+	heldFace_ = ctx.face.found;
 	if (ctx.appearance != lastAppearance_) {
 		lastAppearance_ = ctx.appearance;
 		++appearanceGeneration_;
@@ -48,11 +51,14 @@ void CompositeStage::process(FrameContext &ctx) noexcept
 	if (!geometry) {
 		fade_ = 0.0f; // no face to fade: the frame is the original
 		original_.fetch_add(1, std::memory_order_relaxed);
+		const bool learnt = ctx.identity && ctx.appearance && ctx.appearance->valid;
+		ctx.outputReason = !heldFace ? OutputReason::NoFace : !learnt ? OutputReason::Calibrating : OutputReason::NoFit;
 		return;
 	}
 	if (settings_.skipAfterMs > 0.0 && static_cast<double>(ctx.elapsedNs) > settings_.skipAfterMs * 1e6) {
 		late_.fetch_add(1, std::memory_order_relaxed);
 		original_.fetch_add(1, std::memory_order_relaxed);
+		ctx.outputReason = OutputReason::Late;
 		return;
 	}
 	const bool passthrough = settings_.passthrough && settings_.passthrough->load(std::memory_order_relaxed);
@@ -60,16 +66,21 @@ void CompositeStage::process(FrameContext &ctx) noexcept
 	fade_ = wanted ? fade_ + fadeStep_ : fade_ - fadeStep_;
 	// Steps of 1/n do not add up to exactly 0 or 1 in floats.
 	fade_ = fade_ < 0.5f * fadeStep_ ? 0.0f : fade_ > 1.0f - 0.5f * fadeStep_ ? 1.0f : fade_;
+	ctx.outputReason = passthrough ? OutputReason::Passthrough : OutputReason::Doubted;
 	if (fade_ <= 0.0f || !builder_.build(*ctx.identity, t, *ctx.appearance, appearanceGeneration_, fade_, layers_)) {
+		if (fade_ > 0.0f)
+			ctx.outputReason = OutputReason::Failed;
 		original_.fetch_add(1, std::memory_order_relaxed);
 		return;
 	}
 	if (!compositor_->compose(layers_, out->image)) {
 		failed_.fetch_add(1, std::memory_order_relaxed);
 		original_.fetch_add(1, std::memory_order_relaxed);
+		ctx.outputReason = OutputReason::Failed;
 		return;
 	}
 	ctx.effectApplied = true;
+	ctx.outputReason = OutputReason::Composited;
 	composited_.fetch_add(1, std::memory_order_relaxed);
 }
 

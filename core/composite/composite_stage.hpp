@@ -52,6 +52,7 @@ private:
 	FaceLayers layers_;
 	float fade_ = 0.0f, fadeStep_ = 1.0f;
 	float heldConfidence_ = 0.0f; // the delayed frame's face confidence
+	bool heldFace_ = false; // and whether it had a face
 	const fit::Appearance *lastAppearance_ = nullptr;
 	unsigned appearanceGeneration_ = 0;
 	std::atomic<std::int64_t> composited_ { 0 }, original_ { 0 }, late_ { 0 }, failed_ { 0 };

@@ -6,6 +6,33 @@
 
 namespace moodcam {
 
+const char *outputReasonName(OutputReason reason) noexcept
+{
+	switch (reason) {
+	case OutputReason::Off:
+		return "off";
+	case OutputReason::Composited:
+		return "composited";
+	case OutputReason::NoFace:
+		return "no_face";
+	case OutputReason::NoFit:
+		return "no_fit";
+	case OutputReason::Calibrating:
+		return "calibrating";
+	case OutputReason::Doubted:
+		return "doubted";
+	case OutputReason::Passthrough:
+		return "passthrough";
+	case OutputReason::Late:
+		return "late";
+	case OutputReason::Failed:
+		return "failed";
+	case OutputReason::LastFrame:
+		return "last_frame";
+	}
+	return "?";
+}
+
 Status Pipeline::addStage(std::unique_ptr<Stage> stage)
 {
 	if (!stage)

@@ -23,6 +23,21 @@ struct PipelineSettings {
 	float intensity = 1.0f;
 };
 
+// Why the frame that goes out is what it is (the trace's `reason`).
+enum class OutputReason : unsigned char {
+	Off, // no composite stage (a model is missing): every frame goes out as captured
+	Composited, // changed (fading in or out included)
+	NoFace, // no face in that frame
+	NoFit, // a face, but the 3D fit rejected it
+	Calibrating, // the person is being learnt (identity, appearance)
+	Doubted, // the tracker doubts the face: faded out
+	Passthrough, // the button's passthrough: faded out
+	Late, // the stages before compositing ran past the frame's budget
+	Failed, // the compositor refused the frame
+	LastFrame, // the last frame of a file, held back by the delay, goes out as captured
+};
+const char *outputReasonName(OutputReason reason) noexcept;
+
 // The per-frame state that stages read and fill in. The frame's pixels are edited in place;
 // later stages add their results (box, landmarks, fit, ...) here as fixed-size members.
 struct FrameContext {
@@ -32,6 +47,7 @@ struct FrameContext {
 	// read ctx.frame, so this one still holds its captured pixels when the delaying stage edits it.
 	Frame *delayed = nullptr;
 	bool effectApplied = false; // false: the frame that goes out is the original
+	OutputReason outputReason = OutputReason::Off; // of the frame that goes out after this pass
 	std::int64_t elapsedNs = 0; // time spent on this frame by the stages before the running one
 	FaceResult face; // the "landmarks" stage's result
 	fit::FitResult fit; // the "fit" stage's: pose, camera, expression of the face

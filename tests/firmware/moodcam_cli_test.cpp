@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
 #include <thread>
 
@@ -454,4 +455,89 @@ TEST(MoodcamCli, HelpAndVersion)
 	const ProcessResult v = runMoodcam({ "--version" });
 	EXPECT_EQ(v.exitCode, 0);
 	EXPECT_EQ(v.out.rfind("moodcam ", 0), 0u);
+}
+
+namespace {
+
+// The rows of a CSV file, each split at its commas.
+std::vector<std::vector<std::string>> readCsv(const std::string &path)
+{
+	std::vector<std::vector<std::string>> rows;
+	std::ifstream in(path);
+	std::string line;
+	while (std::getline(in, line)) {
+		std::vector<std::string> cells;
+		std::size_t start = 0;
+		for (;;) {
+			const std::size_t comma = line.find(',', start);
+			cells.push_back(line.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+			if (comma == std::string::npos)
+				break;
+			start = comma + 1;
+		}
+		rows.push_back(std::move(cells));
+	}
+	return rows;
+}
+
+} // namespace
+
+TEST(MoodcamCli, TraceHasOneRowPerFrameWithWhatTheStagesDecided)
+{
+	const std::string demo = MOODCAM_DEMO_CLIP;
+	if (!std::filesystem::exists(demo) || !std::filesystem::exists(MOODCAM_MODEL_DIR "/expression_maps.mcm"))
+		GTEST_SKIP() << "needs the demo clip and the converted models (native build)";
+	const char *wrapper = std::getenv("MOODCAM_EXEC_WRAPPER");
+	if (wrapper && *wrapper)
+		GTEST_SKIP() << "decoding HD frames under the emulator takes too long; the native run covers it";
+	TempDir dir;
+	const std::string trace = dir / "trace.csv";
+	const ProcessResult r = runMoodcam({ "--input", demo, "--frames", "60", "--output", "null", "--model-dir", MOODCAM_MODEL_DIR,
+					     "--expression", "happy", "--trace", trace });
+	ASSERT_EQ(r.exitCode, 0) << r.err;
+	const auto rows = readCsv(trace);
+	ASSERT_EQ(rows.size(), 61u) << "a header and one row per frame";
+	const std::vector<std::string> &h = rows[0];
+	// The columns moodcam-track writes, with the same names, then the mapping and the verdict.
+	const std::vector<std::string> front { "frame",	   "time_s", "face",  "yaw_deg", "pitch_deg",
+					       "roll_deg", "tx_cm",  "ty_cm", "tz_cm",	 "focal_px" };
+	ASSERT_GE(h.size(), front.size() + 2 * 53 + 4);
+	EXPECT_TRUE(std::equal(front.begin(), front.end(), h.begin()));
+	auto column = [&](const std::string &name) { return std::find(h.begin(), h.end(), name) - h.begin(); };
+	const auto smile = column("mouthSmile_L"), mapped = column("mapped_mouthSmile_L"), reason = column("reason");
+	const auto output = column("output"), detection = column("detection");
+	ASSERT_LT(mapped, static_cast<long>(h.size()));
+	EXPECT_LT(smile, mapped);
+	EXPECT_EQ(h.back(), "reason");
+	std::map<std::string, int> reasons;
+	for (std::size_t i = 1; i < rows.size(); ++i) {
+		ASSERT_EQ(rows[i].size(), h.size()) << "row " << i;
+		EXPECT_EQ(rows[i][0], std::to_string(i - 1)) << "frames in order, none missing";
+		++reasons[rows[i][reason]];
+		EXPECT_EQ(rows[i][output] == "composited", rows[i][reason] == "composited") << "row " << i;
+	}
+	EXPECT_EQ(rows[1][detection], "detected");
+	EXPECT_EQ(rows[2][detection], "tracked");
+	EXPECT_EQ(rows[1][reason], "calibrating") << "the person is learnt first";
+	EXPECT_GT(reasons["composited"], 10);
+	EXPECT_EQ(rows.back()[reason], "last_frame") << "the frame held back by the delay goes out as captured";
+	// Once composited, the happy target's smile is there in v*.
+	bool smiling = false;
+	for (std::size_t i = 1; i < rows.size(); ++i)
+		smiling = smiling || (rows[i][reason] == "composited" && std::stof(rows[i][mapped]) > 0.3f);
+	EXPECT_TRUE(smiling);
+
+	// No face at all: every frame says so.
+	const std::string none = dir / "none.csv";
+	const ProcessResult p = runMoodcam({ "--input", "test-pattern", "--frames", "10", "--size", "320x240", "--output", "null",
+					     "--model-dir", MOODCAM_MODEL_DIR, "--trace", none });
+	ASSERT_EQ(p.exitCode, 0) << p.err;
+	const auto noFace = readCsv(none);
+	ASSERT_EQ(noFace.size(), 11u);
+	for (std::size_t i = 1; i + 1 < noFace.size(); ++i)
+		EXPECT_EQ(noFace[i].back(), "no_face") << "row " << i;
+	// A trace that cannot be written is an error naming it, before any frame.
+	expectOneLineError(
+		runMoodcam({ "--input", "test-pattern", "--frames", "1", "--output", "null", "--trace", dir / "no/such/dir/t.csv" }), 4,
+		"trace '");
 }

@@ -171,7 +171,7 @@ TEST_F(ServiceWatchdog, PingsOnlyWhileFramesFlow)
 	RecordingHealthLog log;
 	Controls controls;
 	ServiceMonitor monitor(*notifier, log, loop, controls, { 10.0, 1.0 });
-	loop.setObserver(&monitor);
+	ASSERT_TRUE(loop.addObserver(&monitor));
 	ASSERT_TRUE(loop.run());
 	std::this_thread::sleep_for(std::chrono::milliseconds(150));
 	ASSERT_TRUE(camera.stallStarted_ && camera.stallEnded_);

@@ -229,16 +229,18 @@ struct StageRig {
 			ctx.delayed->image.row(0, 0)[0] = 0;
 		ctx.face.found = face;
 		ctx.face.confidence = face ? confidence : 0.0f;
-		ctx.identity = &identity;
-		ctx.appearance = &appearance;
+		ctx.identity = learnt ? &identity : nullptr;
+		ctx.appearance = learnt ? &appearance : nullptr;
 		ctx.elapsedNs = elapsedNs;
-		if (lastFace)
+		if (lastFace && fitted)
 			ctx.transform = frontalFace(); // v* of the previous frame, which had a face
 		lastFace = face;
 		stage->process(ctx);
 		++n;
 		const bool marked = ctx.delayed && ctx.delayed->image.row(0, 0)[0] == 1;
 		EXPECT_EQ(marked, ctx.effectApplied);
+		EXPECT_EQ(ctx.effectApplied, ctx.outputReason == OutputReason::Composited);
+		reason = ctx.outputReason;
 		return ctx.effectApplied;
 	}
 
@@ -252,7 +254,54 @@ struct StageRig {
 	Frame frames[2];
 	int n = 0;
 	bool lastFace = false;
+	bool learnt = true; // the person's identity and appearance are known
+	bool fitted = true; // the fit accepts the face (the transform has a v*)
+	OutputReason reason = OutputReason::Off; // of the frame that went out in the last step
 };
+
+TEST(CompositeStage, EveryOriginalFrameSaysWhy)
+{
+	const auto model = loadModel();
+	REQUIRE_MODEL(model);
+	CompositeStageSettings s;
+	s.skipAfterMs = 18.0;
+	StageRig rig(*model, s);
+	ASSERT_TRUE(rig.status.isOk());
+	rig.step(false);
+	rig.step(false);
+	EXPECT_EQ(rig.reason, OutputReason::NoFace);
+	rig.learnt = false;
+	rig.step(true);
+	rig.step(true);
+	EXPECT_EQ(rig.reason, OutputReason::Calibrating);
+	rig.learnt = true;
+	rig.fitted = false;
+	rig.step(true);
+	EXPECT_EQ(rig.reason, OutputReason::NoFit);
+	rig.fitted = true;
+	for (int i = 0; i < 12; ++i)
+		rig.step(true);
+	EXPECT_EQ(rig.reason, OutputReason::Composited);
+	rig.step(true, 0.9f, 19'000'000);
+	EXPECT_EQ(rig.reason, OutputReason::Late);
+	rig.passthrough = true;
+	for (int i = 0; i < 12; ++i)
+		rig.step(true);
+	EXPECT_EQ(rig.reason, OutputReason::Passthrough);
+	rig.passthrough = false;
+	for (int i = 0; i < 12; ++i)
+		rig.step(true);
+	for (int i = 0; i < 12; ++i)
+		rig.step(true, 0.2f);
+	EXPECT_EQ(rig.reason, OutputReason::Doubted);
+	for (int i = 0; i < 12; ++i)
+		rig.step(true);
+	rig.compositor->refuse = true;
+	rig.step(true);
+	EXPECT_EQ(rig.reason, OutputReason::Failed);
+	EXPECT_STREQ(outputReasonName(OutputReason::Calibrating), "calibrating");
+	EXPECT_STREQ(outputReasonName(OutputReason::NoFace), "no_face");
+}
 
 TEST(CompositeStage, FadesInWhenAFaceAppearsCutsWhenItVanishesAndFadesInAgain)
 {
