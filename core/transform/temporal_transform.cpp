@@ -38,19 +38,23 @@ Status TemporalTransform::configure(const LipBasis &basis, const TemporalSetting
 		return invalidArgument("transform lip basis holds a non-finite value");
 	settings_ = settings;
 	basis_ = basis;
-	btb_ = (basis_.transpose() * basis_).cast<double>();
+	// Key lip vertices in order 51, 62, 66, 57 (fit::FaceModel::keyLipVertices); row 3i + 1 is y.
+	openings_.row(0) = basis_.row(3 * 1 + 1) - basis_.row(3 * 2 + 1);
+	openings_.row(1) = basis_.row(3 * 0 + 1) - basis_.row(3 * 3 + 1);
+	btb_ = (openings_.transpose() * openings_).cast<double>();
 	h_ = (1.0 + static_cast<double>(settings_.correctionSmoothing)) * Mat::Identity() + static_cast<double>(settings_.lipWeight) * btb_;
 	reset();
 	return Status::ok();
 }
 
 fit::BoxQpResult TemporalTransform::solve(const ExpressionVector &blended, const ExpressionVector &tracked,
-					  const ExpressionVector &previousCorrection, ExpressionVector &out) const noexcept
+					  const ExpressionVector &previousCorrection, ExpressionVector &out,
+					  const Eigen::Vector2f &opening) const noexcept
 {
 	using Vec = Eigen::Matrix<double, fit::kNumExpressions, 1>;
 	const double beta = settings_.correctionSmoothing;
 	const Vec g = (1.0 + beta) * blended.cast<double>() + beta * previousCorrection.cast<double>() +
-		      settings_.lipWeight * (btb_ * tracked.cast<double>());
+		      settings_.lipWeight * (btb_ * tracked.cast<double>() + (openings_.transpose() * opening).cast<double>());
 	Vec lo = Vec::Zero(), hi = Vec::Ones(), x = out.cast<double>();
 	for (int j = 0; j < fit::kNumExpressions; ++j)
 		if (settings_.followSource[j])
@@ -61,11 +65,12 @@ fit::BoxQpResult TemporalTransform::solve(const ExpressionVector &blended, const
 }
 
 bool TemporalTransform::push(const ExpressionVector &tracked, const ExpressionVector &mapped, float confidence, ExpressionVector &out,
-			     ExpressionVector &source) noexcept
+			     ExpressionVector &source, const Eigen::Vector2f &opening) noexcept
 {
 	constexpr int ring = 2 * kMaxWindowRadius + 1;
 	const int k = settings_.windowRadius, t = count_;
-	ring_[t % ring] = { tracked, mapped, std::isfinite(confidence) ? std::max(confidence, 0.0f) : 0.0f };
+	ring_[t % ring] = { tracked, mapped, std::isfinite(confidence) ? std::max(confidence, 0.0f) : 0.0f,
+			    opening.allFinite() ? opening : Eigen::Vector2f::Zero() };
 	++count_;
 	const int centre = t - k;
 	if (centre < 0)
@@ -85,10 +90,16 @@ bool TemporalTransform::push(const ExpressionVector &tracked, const ExpressionVe
 	const Entry &c = ring_[centre % ring];
 	source = c.tracked;
 	out = last_;
-	solve(blended, c.tracked, correction_, out);
+	solve(blended, c.tracked, correction_, out, c.opening);
 	last_ = out;
 	correction_ = out - blended;
 	return true;
+}
+
+std::array<float, 2> TemporalTransform::openingDifference(const ExpressionVector &a, const ExpressionVector &b) const noexcept
+{
+	const Eigen::Vector2f d = openings_ * (a - b);
+	return { d(0), d(1) };
 }
 
 std::array<float, fit::kNumKeyLipVertices> TemporalTransform::lipDistance(const ExpressionVector &a,

@@ -3,12 +3,19 @@
 //   v*_t = argmin ‖v* − Σ_j w_j v_g,j / Σ_j w_j‖² + α ‖B v* − m‖²   s.t. 0 ≤ v* ≤ 1,  j = t−k … t+k
 //
 //   v_g,j [53]  the mapped expression of frame j, w_j its discriminator confidence D(v_g,j)
-//   B [12 × 53] the expression basis at the 4 key lip vertices (x, y, z each, cm per unit weight)
-//   m [12]      their tracked displacement, B v_t (the identity and neutral shape are common to
-//               both faces, so only the expression part differs), α = 1000 cm⁻²
+//   B [2 × 53]  the mouth's openings in the expression basis (cm per unit weight): the inner lips'
+//               (key vertex 62 above 66) and the outer lips' (51 above 57), both vertical
+//   m [2]       the tracked openings, B v_t (the identity and neutral shape are common to both
+//               faces, so only the expression part differs), α = 1000 cm⁻²
+// The paper holds the 4 key lip vertices in place, all 3 coordinates. Where a target moves them —
+// a smile draws the lips up and back, a frown down — that took the target away: happy was the
+// upstream classifier's top class on no frame of a real neutral face (0 of 25), and on 96 % with
+// the lip term off. What speech needs of the lips is how far they open; the rest may move.
 //
 // plus β ‖(v* − ṽ) − c_{t−1}‖², c_{t−1} = v*_{t−1} − ṽ_{t−1} the previous frame's correction (not in
-// the paper; TemporalSettings::correctionSmoothing). As a box QP ½ xᵀHx − gᵀx:
+// the paper; TemporalSettings::correctionSmoothing). A target may open the mouth wider than the user
+// holds it (surprise): m = B v_t + o, o ≥ 0 the target's own opening at rest (TransformStage), so
+// speech still moves the lips by what it moves them. As a box QP ½ xᵀHx − gᵀx:
 // H = (1 + β) I + α BᵀB, g = (1 + β) ṽ + β c_{t−1} + α BᵀB v_t, solved by projected Newton
 // (core/fit/box_qp.hpp), in double. Frame t's v* needs frame t+k: the output is k frames late.
 #pragma once
@@ -63,25 +70,33 @@ public:
 
 	// Adds frame t: its tracked v, mapped v_g and confidence w. Once k more frames have come,
 	// writes v* of frame t − k into out (and that frame's tracked v into source) and returns true.
+	// opening: o of that frame (cm, inner and outer; zero keeps the user's openings).
 	bool push(const ExpressionVector &tracked, const ExpressionVector &mapped, float confidence, ExpressionVector &out,
-		  ExpressionVector &source) noexcept;
+		  ExpressionVector &source, const Eigen::Vector2f &opening = Eigen::Vector2f::Zero()) noexcept;
 	// The QP alone for one frame: blended target ṽ, tracked v → v*. Warm-starts from out.
 	// previousCorrection: c_{t−1} of the smoothing term (zero for a first frame).
 	fit::BoxQpResult solve(const ExpressionVector &blended, const ExpressionVector &tracked, const ExpressionVector &previousCorrection,
-			       ExpressionVector &out) const noexcept;
+			       ExpressionVector &out, const Eigen::Vector2f &opening = Eigen::Vector2f::Zero()) const noexcept;
+	// B v: the inner and outer openings of v (cm, from the neutral's).
+	Eigen::Vector2f openings(const ExpressionVector &v) const noexcept { return openings_ * v; }
 
 	// ‖B (a − b)‖ per key lip vertex, cm: how far the lips of a are from those of b.
 	std::array<float, fit::kNumKeyLipVertices> lipDistance(const ExpressionVector &a, const ExpressionVector &b) const noexcept;
+	// The inner and outer openings of a minus those of b, cm (what the lip term holds).
+	std::array<float, 2> openingDifference(const ExpressionVector &a, const ExpressionVector &b) const noexcept;
 
 private:
 	struct Entry {
 		ExpressionVector tracked, mapped;
 		float weight = 0.0f;
+		Eigen::Vector2f opening = Eigen::Vector2f::Zero();
 	};
 	// In double: α = 1000 makes H stiff enough that float rounding stalls the last Newton steps.
 	using Mat = Eigen::Matrix<double, fit::kNumExpressions, fit::kNumExpressions>;
 	TemporalSettings settings_;
 	LipBasis basis_ = LipBasis::Zero();
+	// The openings' rows, B of the QP (see the top of this file).
+	Eigen::Matrix<float, 2, fit::kNumExpressions> openings_ = Eigen::Matrix<float, 2, fit::kNumExpressions>::Zero();
 	Mat h_ = Mat::Identity(), btb_ = Mat::Zero();
 	std::array<Entry, 2 * kMaxWindowRadius + 1> ring_ {};
 	int count_ = 0; // frames pushed since reset

@@ -26,6 +26,16 @@ Status TransformStage::configure(const PipelineSettings &settings)
 	const double rampFrames = settings_.transitionMs * settings.fps / 1000.0;
 	rampStep_ = rampFrames > 1.0 ? static_cast<float>(1.0 / rampFrames) : 1.0f;
 	configured_ = from_ = to_ = settings.target;
+	// Each target's own mouth opening at rest, where it opens the mouth: the lip term lets the
+	// target open it by that much (surprise drops the jaw) and speech move it as it does.
+	for (int e = 0; e < kNumTargetExpressions; ++e) {
+		ExpressionVector rest;
+		float c = 0.0f;
+		const Expression target = static_cast<Expression>(e);
+		restOpening_[e].setZero();
+		if (mapper_->map(settings_.source, target, ExpressionVector::Zero(), rest, c))
+			restOpening_[e] = temporal_.openings(rest).cwiseMax(0.0f);
+	}
 	ramp_ = 1.0f;
 	frames_ = 0;
 	return Status::ok();
@@ -71,7 +81,9 @@ void TransformStage::process(FrameContext &ctx) noexcept
 	poses_[frames_ % (k + 1)] = { ctx.fit.rotation, ctx.fit.translation, ctx.fit.focalPx };
 	++frames_;
 	TransformResult &r = ctx.transform;
-	if (!temporal_.push(ctx.fit.expression, mapped, confidence, r.expression, r.source))
+	const Eigen::Vector2f &before = restOpening_[static_cast<int>(from_)], &after = restOpening_[static_cast<int>(to_)];
+	const Eigen::Vector2f opening = intensity_ * (before + ramp_ * (after - before));
+	if (!temporal_.push(ctx.fit.expression, mapped, confidence, r.expression, r.source, opening))
 		return;
 	// The frame k back sits k slots before this one in a ring of k + 1: the slot written next.
 	const Pose &p = poses_[frames_ % (k + 1)];

@@ -6,6 +6,7 @@
 #include "core/transform/expression_mapper.hpp"
 #include "core/transform/temporal_transform.hpp"
 
+#include <array>
 #include <atomic>
 #include <memory>
 
@@ -43,6 +44,7 @@ private:
 	LipBasis basis_;
 	TransformStageSettings settings_;
 	TemporalTransform temporal_;
+	std::array<Eigen::Vector2f, kNumTargetExpressions> restOpening_ {}; // per target, cm (see configure())
 	Expression configured_ = Expression::Neutral, from_ = Expression::Neutral, to_ = Expression::Neutral;
 	float ramp_ = 1.0f, rampStep_ = 1.0f, intensity_ = 1.0f;
 	std::array<Pose, kMaxWindowRadius + 1> poses_ {};

@@ -1,5 +1,5 @@
 // The whole transform end to end on the demo clip: the firmware writes input and output side by
-// side, and the landmark stage, run on both halves, says the lips stayed where the user's were and
+// side, and the landmark stage, run on both halves, says the mouth opened as the user's did and
 // nothing outside the face changed.
 #include "core/base/image.hpp"
 #include "firmware/face_models.hpp"
@@ -14,6 +14,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <string>
+#include <vector>
 
 using namespace moodcam;
 using namespace moodcam::test;
@@ -70,10 +72,8 @@ TEST(CompositeAcceptance, LipsStayOnTheUserAndOnlyTheFaceChanges)
 		GTEST_SKIP() << "an acceptance measurement: Release only (the sanitizer build runs the firmware's CLI tests)";
 	if (!std::filesystem::exists(kDemo) || !std::filesystem::exists(MOODCAM_MODEL_DIR "/expression_maps.mcm"))
 		GTEST_SKIP() << "needs the demo clip " << kDemo << " and the models (native build)";
-	// The demo's target (tools/demo.sh) is held to the 2 % bound; the others are measured and shown.
 	for (const char *expression : { "happy", "sad", "angry", "surprised" }) {
 		SCOPED_TRACE(expression);
-		const bool demoTarget = std::string(expression) == "happy";
 		TempDir dir;
 		const ProcessResult r =
 			runProcess({ binPath("moodcam"), "--config", MOODCAM_SOURCE_DIR "/config/moodcam.toml", "--model-dir",
@@ -89,6 +89,7 @@ TEST(CompositeAcceptance, LipsStayOnTheUserAndOnlyTheFaceChanges)
 		double lipSum = 0.0, lipWorst = 0.0, psnrWorst = 99.0, psnrLandmarkBoxWorst = 99.0, changedFrames = 0;
 		double perLandmark[20] = {};
 		double noseSum = 0.0, dySum = 0.0;
+		std::vector<double> openIn, openOut;
 		int measured = 0;
 		for (int i = 0; i < kFrames; ++i) {
 			char name[32];
@@ -115,7 +116,8 @@ TEST(CompositeAcceptance, LipsStayOnTheUserAndOnlyTheFaceChanges)
 			changedFrames += cv::norm(in, out, cv::NORM_INF) > 0.0;
 			// The landmarks span brows to chin, two thirds of a face; the face box adds the forehead above.
 			const FaceBox &l = ci.face.box;
-			const FaceBox face { l.x, l.y - 0.5f * l.h, l.w, 1.5f * l.h };
+			// Below, room for a target that drops the jaw (surprise).
+			const FaceBox face { l.x, l.y - 0.5f * l.h, l.w, 1.75f * l.h };
 			psnrWorst = std::min(psnrWorst, psnrOutside(in, out, face));
 			psnrLandmarkBoxWorst = std::min(psnrLandmarkBoxWorst, psnrOutside(in, out, l));
 			const Point2f re = meanPoint(ci.face.landmarks, ibug::kRightEyeFirst, ibug::kRightEyeLast);
@@ -129,6 +131,13 @@ TEST(CompositeAcceptance, LipsStayOnTheUserAndOnlyTheFaceChanges)
 				perLandmark[k - 48] += d / iod;
 			}
 			lips /= 20.0 * iod;
+			// The inner lips' opening, what speech needs of them: pairs 61/67, 62/66, 63/65.
+			auto opening = [&](const Landmarks &m) {
+				return (std::fabs(m[67].y - m[61].y) + std::fabs(m[66].y - m[62].y) + std::fabs(m[65].y - m[63].y)) /
+				       (3.0 * iod);
+			};
+			openIn.push_back(opening(ci.face.landmarks));
+			openOut.push_back(opening(co.face.landmarks));
 			for (int k = 27; k <= 35; ++k)
 				noseSum += std::hypot(ci.face.landmarks[k].x - co.face.landmarks[k].x,
 						      ci.face.landmarks[k].y - co.face.landmarks[k].y) /
@@ -148,10 +157,26 @@ TEST(CompositeAcceptance, LipsStayOnTheUserAndOnlyTheFaceChanges)
 		std::printf("%s: %g frames changed; lips: mean %.2f %% of the IOD, worst frame %.2f %%; PSNR outside the face box: worst "
 			    "frame %.1f dB (outside the landmarks' box: %.1f dB)\n",
 			    expression, changedFrames, 100.0 * lipMean, 100.0 * lipWorst, psnrWorst, psnrLandmarkBoxWorst);
-		EXPECT_GE(changedFrames, kFrames / 2);
-		if (demoTarget) {
-			EXPECT_LE(lipMean, 0.02) << "lip landmarks on the output vs the input, mean over frames";
+		double meanIn = 0.0, meanOut = 0.0, diff = 0.0;
+		for (std::size_t k = 0; k < openIn.size(); ++k)
+			meanIn += openIn[k] / openIn.size(), meanOut += openOut[k] / openIn.size(),
+				diff += (openOut[k] - openIn[k]) / openIn.size();
+		double sxy = 0.0, sxx = 0.0, syy = 0.0;
+		for (std::size_t k = 0; k < openIn.size(); ++k) {
+			sxy += (openIn[k] - meanIn) * (openOut[k] - meanOut);
+			sxx += (openIn[k] - meanIn) * (openIn[k] - meanIn), syy += (openOut[k] - meanOut) * (openOut[k] - meanOut);
 		}
+		const double correlation = sxy / std::sqrt(sxx * syy + 1e-30);
+		std::printf("%s: inner-lip opening, output minus input: mean %.2f %% of the IOD; correlation %.3f over %zu frames\n",
+			    expression, 100.0 * diff, correlation, openIn.size());
+		EXPECT_GE(changedFrames, kFrames / 2);
+		// The lips keep the speech: the opening follows the user's. The mouth corners are free, and
+		// surprise opens the mouth by its own amount on top of the speech.
+		EXPECT_GE(correlation, 0.9) << "inner-lip opening of the output against the input's";
+		if (std::string(expression) == "surprised")
+			EXPECT_GE(diff, -0.01) << "surprise never closes the mouth";
+		else
+			EXPECT_LE(std::fabs(diff), 0.03) << "inner-lip opening, output minus input, mean over frames";
 		EXPECT_GE(psnrWorst, 40.0) << "outside the face box the output is the input";
 	}
 }

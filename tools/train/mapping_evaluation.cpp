@@ -1,6 +1,8 @@
 // Held-out evaluation of the mappings: each method's frames go through the same scoring.
 #include "tools/train/mapping_evaluation.hpp"
 
+#include <cmath>
+
 namespace moodcam::train {
 
 float meanSquaredSecondDifference(const std::vector<ExpressionVector> &v)
@@ -52,8 +54,9 @@ MappingScores scoreMapping(transform::ExpressionMapper &mapper, const transform:
 		const MappedSequence m = mapSequence(mapper, basis, temporal, method, source, target, seq);
 		for (std::size_t i = 0; i < m.mapped.size(); ++i) {
 			labelled += classifier.classify(m.mapped[i]) == target;
-			for (float d : lips.lipDistance(m.mapped[i], m.source[i]))
-				lip += 10.0 * d / fit::kNumKeyLipVertices; // cm → mm
+			// What the lip term holds: how far the mouth opens (the corners may move with the target).
+			for (float d : lips.openingDifference(m.mapped[i], m.source[i]))
+				lip += 10.0 * std::fabs(d) / 2.0; // cm → mm
 		}
 		s.frames += static_cast<int>(m.mapped.size());
 		jitter += meanSquaredSecondDifference(m.mapped);

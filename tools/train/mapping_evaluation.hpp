@@ -18,7 +18,7 @@ enum class MappingMethod {
 
 struct MappingScores {
 	float labelledTarget = 0.0f; // fraction of output frames the classifier calls the target
-	float lipErrorMm = 0.0f; // mean distance of the 4 key lip vertices from the tracked ones, mm
+	float lipErrorMm = 0.0f; // mean difference of the mouth's inner and outer openings from the tracked ones, mm
 	float jitter = 0.0f; // mean squared second difference of v*, per frame (summed over shapes)
 	float sourceJitter = 0.0f; // the same of the source sequence
 	int frames = 0;

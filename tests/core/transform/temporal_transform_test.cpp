@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace moodcam::transform {
 namespace {
 
@@ -29,7 +31,7 @@ TEST(TemporalTransform, RefusesBadSettings)
 	EXPECT_NE(bad.message().find("non-finite"), std::string::npos);
 }
 
-TEST(TemporalTransform, SolutionMeetsTheKktConditionsAndPullsTheLips)
+TEST(TemporalTransform, SolutionMeetsTheKktConditionsAndHoldsTheMouthsOpenings)
 {
 	TemporalTransform t;
 	TemporalSettings s;
@@ -37,31 +39,40 @@ TEST(TemporalTransform, SolutionMeetsTheKktConditionsAndPullsTheLips)
 	ASSERT_TRUE(t.configure(basis, s));
 	using Mat = Eigen::Matrix<double, 53, 53>;
 	using Vec = Eigen::Matrix<double, 53, 1>;
-	const Eigen::Matrix<double, kLipRows, 53> b = basis.cast<double>();
+	// The lip term's rows: inner opening (key vertex 62's y minus 66's), outer (51's minus 57's).
+	Eigen::Matrix<double, 2, 53> b;
+	b.row(0) = (basis.row(4) - basis.row(7)).cast<double>();
+	b.row(1) = (basis.row(1) - basis.row(10)).cast<double>();
 	const double beta = s.correctionSmoothing;
 	ASSERT_GT(beta, 0.0) << "the shipped settings smooth the correction";
 	const Mat h = (1.0 + beta) * Mat::Identity() + 1000.0 * b.transpose() * b;
 	std::mt19937 rng(9);
-	float before = 0.0f, after = 0.0f;
+	float before = 0.0f, after = 0.0f, offsetMiss = 0.0f;
 	for (int trial = 0; trial < 100; ++trial) {
 		const ExpressionVector mapped = test::randomExpression(rng, 1.0f), tracked = test::randomExpression(rng);
 		const ExpressionVector previous = 0.2f * (test::randomExpression(rng) - test::randomExpression(rng));
+		// Every other trial the target opens the mouth by its own 0..0.3 cm.
+		const Eigen::Vector2f opening =
+			trial % 2 ? Eigen::Vector2f(0.003f * (trial % 100), 0.002f * (trial % 100)) : Eigen::Vector2f::Zero();
 		ExpressionVector out = ExpressionVector::Zero();
-		const fit::BoxQpResult r = t.solve(mapped, tracked, previous, out);
+		const fit::BoxQpResult r = t.solve(mapped, tracked, previous, out, opening);
 		EXPECT_TRUE(r.converged) << r.iterations << " iterations";
 		const Vec g = (1.0 + beta) * mapped.cast<double>() + beta * previous.cast<double>() +
-			      1000.0 * b.transpose() * (b * tracked.cast<double>());
+			      1000.0 * b.transpose() * (b * tracked.cast<double>() + opening.cast<double>());
 		const Vec x = out.cast<double>();
 		const double violation = fit::kktViolation<53, double>(h, g, Vec::Zero(), Vec::Ones(), x);
 		EXPECT_LE(violation, 1e-4 * h.diagonal().maxCoeff());
-		for (float d : t.lipDistance(mapped, tracked))
-			before += d;
-		for (float d : t.lipDistance(out, tracked))
-			after += d;
+		const auto was = t.openingDifference(mapped, tracked), now = t.openingDifference(out, tracked);
+		before += std::fabs(was[0]) + std::fabs(was[1]);
+		offsetMiss += std::fabs(now[0] - opening(0)) + std::fabs(now[1] - opening(1));
+		if (trial % 2 == 0)
+			after += std::fabs(now[0]) + std::fabs(now[1]);
 	}
-	// 12 lip coordinates against 53 free weights: the QP nearly always reaches the tracked lips.
-	EXPECT_LT(after / 400.0f, 0.02f); // cm
-	EXPECT_GT(before / 400.0f, 0.5f);
+	// 2 openings against 53 free weights: the QP nearly always holds the tracked ones (plus the
+	// target's own opening where it has one).
+	EXPECT_LT(after / 100.0f, 0.002f); // cm
+	EXPECT_LT(offsetMiss / 200.0f, 0.002f);
+	EXPECT_GT(before / 200.0f, 0.1f);
 }
 
 TEST(TemporalTransform, WithoutLipTermItIsTheClampedWindowMean)
