@@ -1,4 +1,4 @@
-// Hit-rate report of face-api's expression net for one target class over frames (largest face per frame).
+// Hit-rate report of face-api's expression net for one target class over frames (the largest face near the centre of each frame).
 //
 // Usage: node tools/eval/expressions.mjs --target CLASS [--skip N] [--baseline DIR] [--json]
 //                                        [--detector ssd|tiny] [--min-score S] [--backend wasm|cpu] DIR_OR_IMAGES...
@@ -30,8 +30,14 @@ async function measure(files, options, target) {
       errors.push(`${file}: ${e.message ?? e}`);
       continue;
     }
-    const area = (f) => f.box[2] * f.box[3];
-    const face = res.faces.reduce((a, f) => (a === null || area(f) > area(a) ? f : a), null);
+    // The face the box works on: the largest near the centre (a face of the same size in a corner
+    // counts a quarter), as the firmware's tracker chooses.
+    const cx = res.width / 2, cy = res.height / 2, half = Math.hypot(cx, cy);
+    const weight = (f) => {
+      const r = Math.min(1, Math.hypot(f.box[0] + f.box[2] / 2 - cx, f.box[1] + f.box[3] / 2 - cy) / half);
+      return f.box[2] * f.box[3] * (1 - 0.75 * r);
+    };
+    const face = res.faces.reduce((a, f) => (a === null || weight(f) > weight(a) ? f : a), null);
     perFrame.set(path.basename(file), face ? face.expressions[target] : null);
     if (!face) continue;
     withFace++;
