@@ -8,11 +8,12 @@
 set -euo pipefail
 cd "$(dirname "$(readlink -f "${BASH_SOURCE[0]}")")/../.."
 build="${1:-build/native}"
+work_suffix="${MOODCAM_EVAL_SUFFIX:-}"
 shift || true
 targets=("$@")
 [[ ${#targets[@]} -gt 0 ]] || targets=(happy sad angry surprised)
 bash tools/eval/setup.sh
-work="$build/eval"
+work="$build/eval$work_suffix"
 rm -rf "$work" && mkdir -p "$work/framed"
 "$build/bin/moodcam-frame-faces" --list tests/data/real_faces/photos.json --assets build/assets --shared ../shared --out "$work/framed" >/dev/null
 # The faces upstream calls neutral on their framed picture (tests/data/real_faces/framed_upstream.jsonl).
