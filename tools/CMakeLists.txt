@@ -70,7 +70,7 @@ install(TARGETS moodcam-health RUNTIME DESTINATION bin)
 # the native Release build; the cross and sanitizer builds use its files.
 if(MOODCAM_MAKES_ASSETS)
   find_package(nlohmann_json 3 REQUIRED)
-  add_executable(moodcam-convert-landmarks convert/convert_landmarks.cpp)
+  add_executable(moodcam-convert-landmarks convert/convert_landmarks.cpp convert/face_api_import.cpp)
   target_link_libraries(moodcam-convert-landmarks PRIVATE moodcam_core moodcam_platform_vision nlohmann_json::nlohmann_json ${OpenCV_LIBS})
   target_include_directories(moodcam-convert-landmarks PRIVATE ${OpenCV_INCLUDE_DIRS})
 
@@ -91,7 +91,7 @@ if(MOODCAM_MAKES_ASSETS)
 
   # face-api's TinyFaceDetector → detector.mcm, calibrated on real faces (the demo photos and the
   # shared portraits).
-  add_executable(moodcam-convert-face-detector convert/convert_face_detector.cpp)
+  add_executable(moodcam-convert-face-detector convert/convert_face_detector.cpp convert/face_api_import.cpp)
   target_link_libraries(moodcam-convert-face-detector PRIVATE moodcam_core nlohmann_json::nlohmann_json ${OpenCV_LIBS})
   target_include_directories(moodcam-convert-face-detector PRIVATE ${OpenCV_INCLUDE_DIRS})
   set(MOODCAM_DETECTOR_CALIBRATION_PHOTOS

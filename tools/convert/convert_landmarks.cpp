@@ -8,6 +8,7 @@
 #include "core/nn/landmark_net.hpp"
 #include "core/nn/model_file.hpp"
 #include "platform/vision/cascade_face_detector.hpp"
+#include "tools/convert/face_api_import.hpp"
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -21,6 +22,9 @@
 
 using namespace moodcam;
 using namespace moodcam::nn;
+using moodcam::convert::Quantised;
+using moodcam::convert::quantiseRows;
+using moodcam::convert::transposeToRows;
 
 namespace {
 
@@ -77,64 +81,6 @@ Args parseArgs(int argc, char **argv)
 	return a;
 }
 
-std::vector<unsigned char> readAll(const std::string &path)
-{
-	std::ifstream f(path, std::ios::binary);
-	if (!f)
-		die("cannot open '" + path + "'");
-	return { std::istreambuf_iterator<char>(f), {} };
-}
-
-// face-api manifest → float tensors under their own names.
-ModelFile importFaceApi(const std::string &manifestPath, const std::string &weightsPath)
-{
-	nlohmann::json manifest;
-	try {
-		std::ifstream f(manifestPath);
-		if (!f)
-			die("cannot open '" + manifestPath + "'");
-		manifest = nlohmann::json::parse(f);
-	} catch (const std::exception &e) {
-		die("'" + manifestPath + "' is not valid JSON: " + e.what());
-	}
-	const std::vector<unsigned char> bin = readAll(weightsPath);
-	ModelFile model;
-	std::size_t at = 0;
-	try {
-		for (const auto &group : manifest)
-			for (const auto &w : group.at("weights")) {
-				const std::string name = w.at("name");
-				std::vector<int> shape = w.at("shape");
-				std::size_t count = 1;
-				for (int d : shape)
-					count *= static_cast<std::size_t>(d);
-				std::vector<float> values(count);
-				if (w.contains("quantization")) {
-					const auto &q = w.at("quantization");
-					if (q.at("dtype") != "uint8")
-						die("tensor '" + name + "': only uint8 quantisation is supported");
-					const float scale = q.at("scale"), min = q.at("min");
-					if (at + count > bin.size())
-						die("'" + weightsPath + "' is shorter than its manifest says (at '" + name + "')");
-					for (std::size_t i = 0; i < count; ++i)
-						values[i] = static_cast<float>(bin[at + i]) * scale + min;
-					at += count;
-				} else {
-					if (w.at("dtype") != "float32" || at + 4 * count > bin.size())
-						die("tensor '" + name + "': unsupported dtype or past the end of '" + weightsPath + "'");
-					std::memcpy(values.data(), bin.data() + at, 4 * count);
-					at += 4 * count;
-				}
-				check(model.add(name, DType::F32, shape, std::span<const float>(values)));
-			}
-	} catch (const nlohmann::json::exception &e) {
-		die("'" + manifestPath + "' is not a weights manifest: " + e.what());
-	}
-	if (at != bin.size())
-		die("'" + weightsPath + "' has " + std::to_string(bin.size() - at) + " bytes its manifest does not describe");
-	return model;
-}
-
 std::vector<float> tensorValues(const ModelFile &m, const std::string &name)
 {
 	const Tensor *t = m.find(name);
@@ -142,27 +88,6 @@ std::vector<float> tensorValues(const ModelFile &m, const std::string &name)
 		die("tensor '" + name + "' is missing");
 	auto v = t->as<float>();
 	return { v.begin(), v.end() };
-}
-
-struct Quantised {
-	std::vector<std::int8_t> q;
-	std::vector<float> scales;
-};
-
-// rows × cols matrix `w` (row r = one output channel) → symmetric int8 per row.
-Quantised quantiseRows(const std::vector<float> &w, int rows, int cols)
-{
-	Quantised out { std::vector<std::int8_t>(w.size()), std::vector<float>(rows) };
-	for (int r = 0; r < rows; ++r) {
-		float m = 0.0f;
-		for (int c = 0; c < cols; ++c)
-			m = std::max(m, std::fabs(w[r * cols + c]));
-		const float s = m > 0.0f ? m / 127.0f : 1.0f;
-		out.scales[r] = s;
-		for (int c = 0; c < cols; ++c)
-			out.q[r * cols + c] = static_cast<std::int8_t>(std::clamp(std::lround(w[r * cols + c] / s), -127l, 127l));
-	}
-	return out;
 }
 
 std::vector<std::int32_t> quantiseBias(const std::vector<float> &bias, float inScale, const std::vector<float> &wScales)
@@ -173,16 +98,6 @@ std::vector<std::int32_t> quantiseBias(const std::vector<float> &bias, float inS
 		q[i] = static_cast<std::int32_t>(std::clamp(v, -1073741824.0, 1073741824.0));
 	}
 	return q;
-}
-
-// HWIO [kh][kw][ci][co] → [co][kh·kw·ci].
-std::vector<float> transposeToRows(const std::vector<float> &w, int inner, int cout)
-{
-	std::vector<float> t(w.size());
-	for (int i = 0; i < inner; ++i)
-		for (int o = 0; o < cout; ++o)
-			t[o * inner + i] = w[i * cout + o];
-	return t;
 }
 
 void addScale(ModelFile &m, const std::string &name, float s) { check(m.add(name, DType::F32, { 1 }, std::span<const float>(&s, 1))); }
@@ -231,7 +146,10 @@ ActivationRanges calibrate(LandmarkNetF32 &net, const Args &a, int &faces)
 int main(int argc, char **argv)
 {
 	const Args a = parseArgs(argc, argv);
-	ModelFile model = importFaceApi(a.manifest, a.weights);
+	auto imported = convert::importFaceApi(a.manifest, a.weights);
+	if (!imported)
+		die(imported.status().message());
+	ModelFile model = std::move(*imported);
 	auto net = LandmarkNetF32::load(model);
 	check(net.status());
 	int faces = 0;
