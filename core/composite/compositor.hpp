@@ -15,6 +15,10 @@
 //     v (source). A pixel with affine barycentrics β in a target triangle takes C(p) = S(Σ β_i s_i),
 //     s the source points: the source mouth interior warped to the new lip contour, the source eye
 //     to the new lids. Where fans overlap, the first drawn (mouth, then eyes, then by k) wins.
+//  2b. Where the target opens the mouth wider than the source, the source has nothing to show
+//     there but stretched lips: the mouth's lining (the mesh between the inner lips and the hole)
+//     and fan mix in a drawn interior, C(p) = (1 − a)·C(p) + a·I(p), a = amount·w(p)·inside(p)
+//     (MouthInterior below).
 //  3. Everything else — hair, background — keeps the source: mask M = 0.
 //  4. Laplacian pyramid blend (Burt & Adelson) of the difference D = C − S under the mask M (1 on
 //     the face, mouth and eye layers): G_0 = (D, M), G_l+1 = 2×2 box average of G_l,
@@ -31,6 +35,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <array>
 #include <span>
 
@@ -57,6 +62,57 @@ struct CompositorSettings {
 	int levels = 5;
 };
 
+// The drawn inside of an opened mouth, in frame pixels: a dark cavity between the target's inner
+// lips, the upper teeth under the upper lip and the lower teeth over the lower lip. Mouth frame:
+// u along the inner corners (landmark 60 at u = 0, towards 64), v at right angles, down the face
+// (the frame's y turned with the axis). Each lip is a polyline of kMouthLipPoints (u, v) corner to corner, u increasing.
+inline constexpr int kMouthLipPoints = 5;
+struct MouthInterior {
+	float amount = 0.0f; // 0..1: how much the drawn interior replaces the warped source
+	Eigen::Vector2f origin = Eigen::Vector2f::Zero(); // landmark 60, frame pixels
+	Eigen::Vector2f axis = Eigen::Vector2f::UnitX(); // unit, landmark 60 towards 64
+	std::array<Eigen::Vector2f, kMouthLipPoints> upper {}, lower {}; // inner lips, mouth frame
+	float upperTeeth = 0.0f; // px below the upper lip that the upper teeth show
+	float lowerTeeth = 0.0f; // px above the lower lip that the lower teeth show
+	Eigen::Vector3f teeth = Eigen::Vector3f::Zero(); // B, G, R in 0..1
+	Eigen::Vector3f cavity = Eigen::Vector3f::Zero();
+};
+
+// The lip polyline's v at u (clamped to its ends).
+inline float lipHeightAt(const std::array<Eigen::Vector2f, kMouthLipPoints> &lip, float u) noexcept
+{
+	if (u <= lip[0].x())
+		return lip[0].y();
+	for (int i = 1; i < kMouthLipPoints; ++i)
+		if (u <= lip[i].x()) {
+			const float span = lip[i].x() - lip[i - 1].x();
+			const float f = span > 1e-6f ? (u - lip[i - 1].x()) / span : 1.0f;
+			return lip[i - 1].y() + f * (lip[i].y() - lip[i - 1].y());
+		}
+	return lip[kMouthLipPoints - 1].y();
+}
+
+// The drawn interior at frame pixel p: (B, G, R) in 0..1 and how much of p lies between the lips
+// (0..1, soft over a pixel). The upper teeth darken towards the lip, in its shadow.
+// The GLES compositor's kMouthInterior is the same function in GLSL.
+inline Eigen::Vector4f mouthInteriorAt(const MouthInterior &m, const Eigen::Vector2f &p) noexcept
+{
+	const auto unit = [](float x) { return x < 0.0f ? 0.0f : x > 1.0f ? 1.0f : x; };
+	const Eigen::Vector2f d = p - m.origin;
+	const float u = d.dot(m.axis), v = m.axis.x() * d.y() - m.axis.y() * d.x();
+	const float below = v - lipHeightAt(m.upper, u), above = lipHeightAt(m.lower, u) - v;
+	const float inside = unit(below + 0.5f) * unit(above + 0.5f);
+	// The teeth end before the corners, where the cheeks hide them: full a third of the width in.
+	const float width = m.upper[kMouthLipPoints - 1].x();
+	const float reach = width > 0.0f ? unit(3.0f * std::min(u, width - u) / width) : 0.0f;
+	const float upperTeeth = reach * m.upperTeeth, lowerTeeth = reach * m.lowerTeeth;
+	const float upperTooth = unit(upperTeeth - below + 0.5f), lowerTooth = unit(lowerTeeth - above + 0.5f);
+	const float shadow = 0.7f + 0.3f * unit(upperTeeth > 0.0f ? 2.0f * below / upperTeeth : 0.0f);
+	const float t = unit(upperTooth + lowerTooth);
+	const Eigen::Vector3f rgb = m.cavity + t * ((upperTooth >= lowerTooth ? shadow : 1.0f) * m.teeth - m.cavity);
+	return { rgb.x(), rgb.y(), rgb.z(), inside };
+}
+
 // One frame's face as the compositor draws it. Everything is borrowed for the call.
 struct FaceLayers {
 	// Camera space (x right, y down, z forward), one per model vertex: the target mesh (v*) and the
@@ -72,6 +128,9 @@ struct FaceLayers {
 	// Vertex indices of the hole loops, each in order around it: the inner lips first, then the
 	// eyes (empty when the mesh has no eye openings).
 	std::array<std::span<const int>, kMaxHoles> holes;
+	// One per model vertex: 1 on the mouth's lining (between the inner lips and holes[0]), 0 off it.
+	std::span<const float> mouthLining;
+	MouthInterior mouth;
 	render::Camera camera; // full-frame pinhole camera of the fit
 	const fit::Appearance *appearance = nullptr; // valid albedo (RGB) and lighting
 	// Changes when the appearance's contents change (a new person): compositors that copy it

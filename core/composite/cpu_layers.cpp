@@ -35,6 +35,15 @@ Eigen::Vector2f project(const render::Camera &camera, const Eigen::Vector3f &p) 
 	return { camera.focalPx * p.x() / z + camera.cx, camera.focalPx * p.y() / z + camera.cy };
 }
 
+// Step 2b at frame pixel (x, y) of weight w: out holds C − S(p) in 0..1, src the pixel S(p).
+void mixMouthInterior(const MouthInterior &mouth, float w, int x, int y, const std::uint8_t *src, float *out) noexcept
+{
+	const Eigen::Vector4f drawn = mouthInteriorAt(mouth, Eigen::Vector2f(static_cast<float>(x), static_cast<float>(y)));
+	const float a = mouth.amount * std::min(w, 1.0f) * drawn[3];
+	for (int c = 0; c < 3; ++c)
+		out[c] += a * (drawn[c] - (out[c] + static_cast<float>(src[c]) / 255.0f));
+}
+
 // Twice the signed area of (a, b, p).
 float edge(const Eigen::Vector2f &a, const Eigen::Vector2f &b, const Eigen::Vector2f &p) noexcept
 {
@@ -73,6 +82,7 @@ void CpuLayers::draw(const FaceLayers &layers, const ImageView &frame) noexcept
 	rasterizer_.rasterize(mesh, camera, gbuffer_);
 
 	const fit::Appearance &appearance = *layers.appearance;
+	const bool lining = layers.mouth.amount > 0.0f && layers.mouthLining.size() == layers.targetPositions.size();
 	for (int y = 0; y < h; ++y) {
 		const std::uint8_t *src = frame.row(0, r.y + y) + 3 * r.x;
 		for (int x = 0; x < w; ++x) {
@@ -98,20 +108,27 @@ void CpuLayers::draw(const FaceLayers &layers, const ImageView &frame) noexcept
 			out[1] = (moved[1] - src[3 * x + 1]) / 255.0f + rgb[1];
 			out[2] = (moved[2] - src[3 * x + 2]) / 255.0f + rgb[0];
 			out[3] = 1.0f;
+			if (lining) {
+				const float w = l[0] * layers.mouthLining[tri[0]] + l[1] * layers.mouthLining[tri[1]] + l[2] * layers.mouthLining[tri[2]];
+				if (w > 0.0f)
+					mixMouthInterior(layers.mouth, w, r.x + x, r.y + y, src + 3 * x, out);
+			}
 		}
 	}
 
 	// The hole fans, behind the face: only pixels the face leaves uncovered.
-	for (const std::span<const int> loop : layers.holes)
-		drawFan(layers, loop, camera, frame);
+	for (int h = 0; h < kMaxHoles; ++h)
+		drawFan(layers, h, camera, frame);
 }
 
-void CpuLayers::drawFan(const FaceLayers &layers, std::span<const int> loop, const render::Camera &camera, const ImageView &frame) noexcept
+void CpuLayers::drawFan(const FaceLayers &layers, int hole, const render::Camera &camera, const ImageView &frame) noexcept
 {
 	const PixelRect &r = layers.region;
 	const int w = r.width, h = r.height;
+	const std::span<const int> loop = layers.holes[static_cast<std::size_t>(hole)];
 	if (loop.size() < 3)
 		return;
+	const bool interior = hole == 0 && layers.mouth.amount > 0.0f;
 	Eigen::Vector3f targetCentre = Eigen::Vector3f::Zero(), sourceCentre = Eigen::Vector3f::Zero();
 	for (int v : loop) {
 		targetCentre += layers.targetPositions[v];
@@ -148,6 +165,8 @@ void CpuLayers::drawFan(const FaceLayers &layers, std::span<const int> loop, con
 				for (int c = 0; c < 3; ++c)
 					out[c] = (moved[c] - src[3 * x + c]) / 255.0f;
 				out[3] = 1.0f;
+				if (interior)
+					mixMouthInterior(layers.mouth, 1.0f, r.x + x, r.y + y, src + 3 * x, out);
 			}
 		}
 	}

@@ -24,8 +24,8 @@ public:
 	const render::GBuffer &gbuffer() const noexcept { return gbuffer_; } // of the last region
 
 private:
-	// Step 2 for one hole loop: camera is the region's.
-	void drawFan(const FaceLayers &layers, std::span<const int> loop, const render::Camera &camera, const ImageView &frame) noexcept;
+	// Step 2 for layers.holes[hole] (0: the mouth, with step 2b); camera is the region's.
+	void drawFan(const FaceLayers &layers, int hole, const render::Camera &camera, const ImageView &frame) noexcept;
 
 	CompositorSettings settings_;
 	render::Rasterizer rasterizer_;

@@ -1,6 +1,8 @@
 // FaceLayers: posing both meshes, finding the hole loops, placing the region.
 #include "core/composite/face_layers.hpp"
 
+#include "core/render/spherical_harmonics.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -85,6 +87,41 @@ std::vector<int> nearestLoop(const fit::FaceModel &model, std::vector<std::vecto
 	return loop;
 }
 
+// The mesh's mouth lining: the vertices fewer edges from the mouth hole than the inner-lip
+// landmarks (60–67) are, weight 1 up to two rings short of the lips and fading to 0 there.
+Status mouthLining(const fit::FaceModel &model, const std::vector<int> &loop, std::vector<float> &lining)
+{
+	std::vector<std::vector<int>> neighbours(static_cast<std::size_t>(model.vertexCount));
+	for (const render::Triangle &t : model.triangles)
+		for (int k = 0; k < 3; ++k) {
+			neighbours[static_cast<std::size_t>(t[k])].push_back(t[(k + 1) % 3]);
+			neighbours[static_cast<std::size_t>(t[(k + 1) % 3])].push_back(t[k]);
+		}
+	std::vector<int> rings(static_cast<std::size_t>(model.vertexCount), -1), queue;
+	for (int v : loop) {
+		rings[static_cast<std::size_t>(v)] = 0;
+		queue.push_back(v);
+	}
+	for (std::size_t i = 0; i < queue.size(); ++i)
+		for (int n : neighbours[static_cast<std::size_t>(queue[i])])
+			if (rings[static_cast<std::size_t>(n)] < 0) {
+				rings[static_cast<std::size_t>(n)] = rings[static_cast<std::size_t>(queue[i])] + 1;
+				queue.push_back(n);
+			}
+	int lips = std::numeric_limits<int>::max();
+	for (int i = 60; i <= 67; ++i) {
+		const int r = rings[static_cast<std::size_t>(model.landmarkVertices[i])];
+		if (r < 0)
+			return invalidArgument("face model: inner-lip landmark " + std::to_string(i) + " is not joined to the mouth opening");
+		lips = std::min(lips, r);
+	}
+	lining.assign(static_cast<std::size_t>(model.vertexCount), 0.0f);
+	for (std::size_t v = 0; v < rings.size(); ++v)
+		if (rings[v] >= 0 && rings[v] < lips)
+			lining[v] = std::min(1.0f, 0.5f * static_cast<float>(lips - rings[v]));
+	return Status::ok();
+}
+
 } // namespace
 
 Result<FaceHoles> findFaceHoles(const fit::FaceModel &model)
@@ -136,6 +173,8 @@ Status FaceLayerBuilder::configure(const fit::FaceModel &model, const Compositor
 	if (!holes)
 		return holes.status();
 	holes_ = std::move(holes.value());
+	MOODCAM_TRY(mouthLining(model, holes_.mouth, mouthLining_));
+	skinKnown_ = false;
 	model_ = &model;
 	settings_ = settings;
 	return Status::ok();
@@ -185,12 +224,88 @@ bool FaceLayerBuilder::build(const fit::IdentityVector &identity, const transfor
 	out.triangleUvs = m.triangleUvs;
 	out.uvs = m.uvs;
 	out.holes = { holes_.mouth, holes_.rightEye, holes_.leftEye };
+	out.mouthLining = mouthLining_;
+	setMouthInterior(camera, appearance, appearanceGeneration, out.mouth);
 	out.camera = camera;
 	out.appearance = &appearance;
 	out.appearanceGeneration = appearanceGeneration;
 	out.region = region;
 	out.fade = fade;
 	return true;
+}
+
+// The drawn interior starts once the target's inner lips part this much more than the source's
+// (mean of the three gaps 61–67, 62–66, 63–65), as a share of the mouth's width, and fully
+// replaces the warped source this much later. A smile's parting stays below the start. Speech
+// opens the source's own mouth, whose inside the warp keeps.
+constexpr float kInteriorStart = 0.12f, kFullInterior = 0.15f;
+// The upper teeth show about 0.15 mouth widths under the upper lip, the lower ones 0.07 over the
+// lower lip (the lower lip covers more of them); in a narrow opening, less.
+constexpr float kUpperTeeth = 0.15f, kUpperTeethOfGap = 0.35f;
+constexpr float kLowerTeeth = 0.07f, kLowerTeethOfGap = 0.15f;
+
+void FaceLayerBuilder::setMouthInterior(const render::Camera &camera, const fit::Appearance &appearance, unsigned appearanceGeneration,
+					MouthInterior &out) noexcept
+{
+	out = MouthInterior {};
+	const fit::FaceModel &m = *model_;
+	const auto project = [&](std::span<const Eigen::Vector3f> positions, int landmark) {
+		const Eigen::Vector3f &p = positions[m.landmarkVertices[landmark]];
+		const float z = std::max(p.z(), 1e-6f);
+		return Eigen::Vector2f(camera.focalPx * p.x() / z + camera.cx, camera.focalPx * p.y() / z + camera.cy);
+	};
+	// The inner lips corner to corner, upper then lower (iBUG 60 61 62 63 64 and 60 67 66 65 64).
+	constexpr int upper[kMouthLipPoints] = { 60, 61, 62, 63, 64 }, lower[kMouthLipPoints] = { 60, 67, 66, 65, 64 };
+	const auto gap = [&](std::span<const Eigen::Vector3f> positions) {
+		return ((project(positions, 61) - project(positions, 67)).norm() + (project(positions, 62) - project(positions, 66)).norm() +
+			(project(positions, 63) - project(positions, 65)).norm()) /
+		       3.0f;
+	};
+	const std::span<const Eigen::Vector3f> target = target_.positions(), source = source_.positions();
+	const Eigen::Vector2f left = project(target, 60), right = project(target, 64);
+	const float width = (right - left).norm();
+	if (!(width > 2.0f) || !std::isfinite(width))
+		return;
+	out.amount = std::clamp(((gap(target) - gap(source)) / width - kInteriorStart) / kFullInterior, 0.0f, 1.0f);
+	if (!(out.amount > 0.0f)) {
+		out.amount = 0.0f;
+		return;
+	}
+	out.origin = left;
+	out.axis = (right - left) / width;
+	for (int i = 0; i < kMouthLipPoints; ++i)
+		for (auto [lip, landmarks] : { std::pair { &out.upper, upper }, std::pair { &out.lower, lower } }) {
+			const Eigen::Vector2f d = project(target, landmarks[i]) - left;
+			(*lip)[i] = { d.dot(out.axis), out.axis.x() * d.y() - out.axis.y() * d.x() };
+			if (i > 0) // the polyline's u must not run back
+				(*lip)[i].x() = std::max((*lip)[i].x(), (*lip)[i - 1].x());
+		}
+	const float middle = std::max(0.0f, out.lower[2].y() - out.upper[2].y());
+	out.upperTeeth = std::min(kUpperTeeth * width, kUpperTeethOfGap * middle);
+	out.lowerTeeth = std::min(kLowerTeeth * width, kLowerTeethOfGap * middle);
+
+	// The colours follow the face's own: its mean albedo lit from the front. Texels no frame saw
+	// are left near 0 by the estimate and do not count.
+	if (!skinKnown_ || skinGeneration_ != appearanceGeneration) {
+		Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+		std::size_t seen = 0;
+		for (std::size_t i = 0; i + 2 < appearance.albedo.size(); i += 3) {
+			const Eigen::Vector3f a(appearance.albedo[i], appearance.albedo[i + 1], appearance.albedo[i + 2]);
+			if (a.sum() > 0.02f) {
+				sum += a.cast<double>();
+				++seen;
+			}
+		}
+		skin_ = seen ? Eigen::Vector3f((sum / static_cast<double>(seen)).cast<float>()) : Eigen::Vector3f::Constant(0.5f);
+		skinGeneration_ = appearanceGeneration;
+		skinKnown_ = true;
+	}
+	const Eigen::Vector3f lit = skin_.cwiseProduct(render::shade(appearance.lighting, Eigen::Vector3f(0.0f, 0.0f, -1.0f))).cwiseMax(0.0f);
+	const float luma = 0.299f * lit.x() + 0.587f * lit.y() + 0.114f * lit.z();
+	// Teeth a little brighter than the skin and less saturated; the cavity a dark red of it.
+	const float teeth = std::clamp(1.15f * luma + 0.15f, 0.0f, 0.95f);
+	out.teeth = Eigen::Vector3f(0.88f * teeth, 0.95f * teeth, teeth);
+	out.cavity = Eigen::Vector3f(0.12f * lit.z(), 0.12f * lit.y(), 0.30f * lit.x());
 }
 
 } // namespace moodcam::composite

@@ -44,10 +44,17 @@ public:
 	const FaceHoles &holes() const noexcept { return holes_; }
 
 private:
+	void setMouthInterior(const render::Camera &camera, const fit::Appearance &appearance, unsigned appearanceGeneration,
+			      MouthInterior &out) noexcept;
+
 	const fit::FaceModel *model_ = nullptr;
 	CompositorSettings settings_;
 	fit::PosedFace source_, target_;
 	FaceHoles holes_;
+	std::vector<float> mouthLining_; // per vertex
+	Eigen::Vector3f skin_ = Eigen::Vector3f::Zero(); // mean albedo of the appearance, RGB
+	unsigned skinGeneration_ = 0;
+	bool skinKnown_ = false;
 };
 
 } // namespace moodcam::composite

@@ -23,7 +23,7 @@ constexpr GLint kGaussUnit = 2; // G_l
 constexpr GLint kCoarseGaussUnit = 3; // G_l+1
 constexpr GLint kCoarseBlendUnit = 4; // R_l+1
 
-constexpr int kFloatsPerVertex = 14; // target P, n, source P, n (3 each), uv (2)
+constexpr int kFloatsPerVertex = 15; // target P, n, source P, n (3 each), uv (2), mouth lining (1)
 constexpr int kFloatsPerFanVertex = 4; // target xy, source xy
 // The CPU rasterizer skips triangles at or behind this depth; vertices there take no part in
 // the depth range or the sampled window either.
@@ -82,10 +82,12 @@ layout(location = 1) in vec3 aTargetNormal;
 layout(location = 2) in vec3 aSourcePosition;
 layout(location = 3) in vec3 aSourceNormal;
 layout(location = 4) in vec2 aUv;
+layout(location = 5) in float aLining;
 out vec3 vSourcePosition;
 out vec3 vTargetNormal;
 out vec3 vSourceNormal;
 out vec2 vUv;
+out float vLining;
 void main()
 {
 	vec3 p = aTargetPosition;
@@ -95,6 +97,7 @@ void main()
 	vTargetNormal = aTargetNormal;
 	vSourceNormal = aSourceNormal;
 	vUv = aUv;
+	vLining = aLining;
 }
 )";
 
@@ -139,6 +142,46 @@ vec3 framePixel()
 }
 )";
 
+// Step 2b (composite::MouthInterior, composite::mouthInteriorAt): the drawn inside of an opened
+// mouth, mixed into C by uMouthAmount·w where w is the fragment's share of the mouth.
+constexpr const char *kMouthInterior = R"(
+uniform float uMouthAmount;
+uniform vec2 uMouthOrigin;
+uniform vec2 uMouthAxis;
+uniform vec2 uMouthUpper[5];
+uniform vec2 uMouthLower[5];
+uniform vec2 uTeethPx; // upper, lower
+uniform vec3 uTeethColour; // B, G, R
+uniform vec3 uCavityColour;
+float lipHeight(vec2 lip[5], float u)
+{
+	if (u <= lip[0].x)
+		return lip[0].y;
+	for (int i = 1; i < 5; ++i)
+		if (u <= lip[i].x) {
+			float span = lip[i].x - lip[i - 1].x;
+			float f = span > 1e-6 ? (u - lip[i - 1].x) / span : 1.0;
+			return lip[i - 1].y + f * (lip[i].y - lip[i - 1].y);
+		}
+	return lip[4].y;
+}
+vec3 mixMouthInterior(vec3 c, float w)
+{
+	vec2 d = vec2(ivec2(gl_FragCoord.xy) + uRegionOrigin) - uMouthOrigin;
+	float u = dot(d, uMouthAxis), v = uMouthAxis.x * d.y - uMouthAxis.y * d.x;
+	float below = v - lipHeight(uMouthUpper, u), above = lipHeight(uMouthLower, u) - v;
+	float inside = clamp(below + 0.5, 0.0, 1.0) * clamp(above + 0.5, 0.0, 1.0);
+	float width = uMouthUpper[4].x;
+	float reach = width > 0.0 ? clamp(3.0 * min(u, width - u) / width, 0.0, 1.0) : 0.0;
+	vec2 teeth = reach * uTeethPx;
+	float upperTooth = clamp(teeth.x - below + 0.5, 0.0, 1.0), lowerTooth = clamp(teeth.y - above + 0.5, 0.0, 1.0);
+	float shadow = 0.7 + 0.3 * clamp(teeth.x > 0.0 ? 2.0 * below / teeth.x : 0.0, 0.0, 1.0);
+	float t = clamp(upperTooth + lowerTooth, 0.0, 1.0);
+	vec3 drawn = uCavityColour + t * ((upperTooth >= lowerTooth ? shadow : 1.0) * uTeethColour - uCavityColour);
+	return c + uMouthAmount * min(w, 1.0) * inside * (drawn - c);
+}
+)";
+
 // C = S(q) + ρ(uv) ⊙ (shade(n*) − shade(n)); out (C − S(p), 1).
 constexpr const char *kFaceFragment = R"(
 uniform sampler2D uAlbedo; // R, G, B
@@ -150,6 +193,7 @@ in vec3 vSourcePosition;
 in vec3 vTargetNormal;
 in vec3 vSourceNormal;
 in vec2 vUv;
+in float vLining;
 layout(location = 0) out vec4 oLayer;
 vec3 shade(vec3 n)
 {
@@ -167,17 +211,22 @@ void main()
 	vec2 q = uSourceCamera.x * vSourcePosition.xy / max(vSourcePosition.z, 1e-6) + uSourceCamera.yz;
 	vec3 albedo = texture(uAlbedo, vec2(vUv.x, 1.0 - vUv.y)).bgr;
 	vec3 c = sampleFrame(q) + albedo * (shade(unitNormal(vTargetNormal)) - shade(unitNormal(vSourceNormal)));
+	if (uMouthAmount > 0.0 && vLining > 0.0)
+		c = mixMouthInterior(c, vLining);
 	oLayer = vec4(c - framePixel(), 1.0);
 }
 )";
 
-// C = S(Σ β_i s_i).
+// C = S(Σ β_i s_i); uMouthAmount is 0 but for the mouth's fan.
 constexpr const char *kFanFragment = R"(
 in vec2 vSource;
 layout(location = 0) out vec4 oLayer;
 void main()
 {
-	oLayer = vec4(sampleFrame(vSource) - framePixel(), 1.0);
+	vec3 c = sampleFrame(vSource);
+	if (uMouthAmount > 0.0)
+		c = mixMouthInterior(c, 1.0);
+	oLayer = vec4(c - framePixel(), 1.0);
 }
 )";
 
@@ -424,8 +473,8 @@ Status GlesCompositor::createPrograms()
 {
 	const std::string pass = kPassVertex;
 	const std::string collapse = std::string(kUpsampling) + kBlendTerm;
-	MOODCAM_TRY(linkProgram(kFaceVertex, std::string(kFrameSampling) + kFaceFragment, "face layer", face_.id));
-	MOODCAM_TRY(linkProgram(kFanVertex, std::string(kFrameSampling) + kFanFragment, "mouth layer", fan_.id));
+	MOODCAM_TRY(linkProgram(kFaceVertex, std::string(kFrameSampling) + kMouthInterior + kFaceFragment, "face layer", face_.id));
+	MOODCAM_TRY(linkProgram(kFanVertex, std::string(kFrameSampling) + kMouthInterior + kFanFragment, "mouth layer", fan_.id));
 	MOODCAM_TRY(linkProgram(pass, kDownFragment, "pyramid reduction", down_.id));
 	MOODCAM_TRY(linkProgram(pass, kTopFragment, "pyramid top", top_.id));
 	MOODCAM_TRY(linkProgram(pass, collapse + kCollapseFragment, "pyramid collapse", collapse_.id));
@@ -454,6 +503,14 @@ Status GlesCompositor::createPrograms()
 		p->regionOrigin = glGetUniformLocation(p->id, "uRegionOrigin");
 		p->coarseSize = glGetUniformLocation(p->id, "uCoarseSize");
 		p->fade = glGetUniformLocation(p->id, "uFade");
+		p->mouthAmount = glGetUniformLocation(p->id, "uMouthAmount");
+		p->mouthOrigin = glGetUniformLocation(p->id, "uMouthOrigin");
+		p->mouthAxis = glGetUniformLocation(p->id, "uMouthAxis");
+		p->mouthUpper = glGetUniformLocation(p->id, "uMouthUpper");
+		p->mouthLower = glGetUniformLocation(p->id, "uMouthLower");
+		p->teethPx = glGetUniformLocation(p->id, "uTeethPx");
+		p->teethColour = glGetUniformLocation(p->id, "uTeethColour");
+		p->cavityColour = glGetUniformLocation(p->id, "uCavityColour");
 	}
 	glUseProgram(0);
 	return Status::ok();
@@ -522,9 +579,9 @@ Status GlesCompositor::createTargets()
 	glBindBuffer(GL_ARRAY_BUFFER, faceVertices_);
 	glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, faceIndices_);
 	constexpr GLsizei stride = kFloatsPerVertex * sizeof(float);
-	const GLint sizes[] = { 3, 3, 3, 3, 2 };
+	const GLint sizes[] = { 3, 3, 3, 3, 2, 1 };
 	std::size_t offset = 0;
-	for (GLuint a = 0; a < 5; ++a) {
+	for (GLuint a = 0; a < 6; ++a) {
 		glEnableVertexAttribArray(a);
 		glVertexAttribPointer(a, sizes[a], GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void *>(offset));
 		offset += static_cast<std::size_t>(sizes[a]) * sizeof(float);
@@ -694,6 +751,7 @@ PixelRect GlesCompositor::gatherVertices(const FaceLayers &layers) noexcept
 	}
 
 	float *out = vertexData_.data();
+	const bool lining = layers.mouthLining.size() == layers.targetPositions.size();
 	for (std::size_t u = 0; u < topology_.vertex.size(); ++u, out += kFloatsPerVertex) {
 		const int v = topology_.vertex[u], uv = topology_.uv[u];
 		std::memcpy(out + 0, layers.targetPositions[v].data(), 3 * sizeof(float));
@@ -706,6 +764,7 @@ PixelRect GlesCompositor::gatherVertices(const FaceLayers &layers) noexcept
 		} else {
 			out[12] = out[13] = 0.0f;
 		}
+		out[14] = lining ? layers.mouthLining[static_cast<std::size_t>(v)] : 0.0f;
 	}
 
 	// Each hole's fan (c, m_0, m_1, ..., m_n−1, m_0): target in region pixels, source in frame pixels.
@@ -779,6 +838,23 @@ bool GlesCompositor::uploadFrame(const ImageView &frame, const PixelRect &window
 	return checkGl("uploading the frame");
 }
 
+void GlesCompositor::setMouthUniforms(const Program &p, const MouthInterior &m, float amount) noexcept
+{
+	float upper[2 * kMouthLipPoints], lower[2 * kMouthLipPoints];
+	for (int i = 0; i < kMouthLipPoints; ++i) {
+		upper[2 * i] = m.upper[i].x(), upper[2 * i + 1] = m.upper[i].y();
+		lower[2 * i] = m.lower[i].x(), lower[2 * i + 1] = m.lower[i].y();
+	}
+	glUniform1f(p.mouthAmount, amount);
+	glUniform2f(p.mouthOrigin, m.origin.x(), m.origin.y());
+	glUniform2f(p.mouthAxis, m.axis.x(), m.axis.y());
+	glUniform2fv(p.mouthUpper, kMouthLipPoints, upper);
+	glUniform2fv(p.mouthLower, kMouthLipPoints, lower);
+	glUniform2f(p.teethPx, m.upperTeeth, m.lowerTeeth);
+	glUniform3f(p.teethColour, m.teeth.x(), m.teeth.y(), m.teeth.z());
+	glUniform3f(p.cavityColour, m.cavity.x(), m.cavity.y(), m.cavity.z());
+}
+
 void GlesCompositor::drawLayers(const FaceLayers &layers, const PixelRect &window) noexcept
 {
 	const PixelRect &r = layers.region;
@@ -806,6 +882,7 @@ void GlesCompositor::drawLayers(const FaceLayers &layers, const PixelRect &windo
 		glUniform3f(face_.sourceCamera, camera.focalPx, camera.cx, camera.cy);
 		glUniform4fv(face_.sampleBounds, 1, bounds);
 		glUniform2i(face_.regionOrigin, r.x, r.y);
+		setMouthUniforms(face_, layers.mouth, layers.mouth.amount);
 		glDepthRangef(0.0f, 0.5f);
 		glBindVertexArray(faceVao_);
 		glBindBuffer(GL_ARRAY_BUFFER, faceVertices_);
@@ -824,9 +901,12 @@ void GlesCompositor::drawLayers(const FaceLayers &layers, const PixelRect &windo
 		glBindVertexArray(fanVao_);
 		glBindBuffer(GL_ARRAY_BUFFER, fanVertices_);
 		glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(fanData_.size() * sizeof(float)), fanData_.data());
+		setMouthUniforms(fan_, layers.mouth, 0.0f);
 		for (int h = 0; h < kMaxHoles; ++h)
-			if (topology_.fanCount[h] > 0)
+			if (topology_.fanCount[h] > 0) {
+				glUniform1f(fan_.mouthAmount, h == 0 ? layers.mouth.amount : 0.0f);
 				glDrawArrays(GL_TRIANGLE_FAN, topology_.fanFirst[h], topology_.fanCount[h]);
+			}
 	}
 	glDepthRangef(0.0f, 1.0f);
 	glDisable(GL_DEPTH_TEST);

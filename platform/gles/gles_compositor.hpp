@@ -54,7 +54,8 @@ private:
 		GLuint id = 0;
 		// Uniform locations, -1 where the program has no such uniform.
 		GLint targetCamera = -1, viewportPx = -1, depth = -1, lighting = -1, sourceCamera = -1, sampleBounds = -1,
-		      regionOrigin = -1, coarseSize = -1, fade = -1;
+		      regionOrigin = -1, coarseSize = -1, fade = -1, mouthAmount = -1, mouthOrigin = -1, mouthAxis = -1, mouthUpper = -1,
+		      mouthLower = -1, teethPx = -1, teethColour = -1, cavityColour = -1;
 	};
 	struct Level {
 		int width = 0, height = 0; // allocated: the frame's size at this level
@@ -83,6 +84,7 @@ private:
 	bool uploadFrame(const ImageView &frame, const PixelRect &window) noexcept;
 	PixelRect gatherVertices(const FaceLayers &layers) noexcept;
 	void drawLayers(const FaceLayers &layers, const PixelRect &window) noexcept;
+	static void setMouthUniforms(const Program &p, const MouthInterior &m, float amount) noexcept;
 	void drawPyramid(const FaceLayers &layers, float fade) noexcept;
 	bool checkGl(const char *stage) noexcept;
 

@@ -169,6 +169,69 @@ TEST(FaceLayerBuilder, PosesBothMeshesAndFramesTheFace)
 	EXPECT_FALSE(builder.build(fit::IdentityVector::Zero(), t, appearance, 1, 1.0f, layers));
 }
 
+TEST(FaceLayerBuilder, DrawsAMouthInteriorOnlyWhereTheTargetOpensTheMouthPastTheSource)
+{
+	const auto model = loadModel();
+	REQUIRE_MODEL(model);
+	FaceLayerBuilder builder;
+	ASSERT_TRUE(builder.configure(*model, { kW, kH, 5 }).isOk());
+	const fit::Appearance appearance = flatAppearance();
+	const int jaw = model->expressionIndex("jawOpen"), smile = model->expressionIndex("mouthSmile_L");
+	ASSERT_GE(jaw, 0);
+	ASSERT_GE(smile, 0);
+	FaceLayers layers;
+
+	// The lining: weight 1 on the hole loop, 0 on the inner-lip landmarks and on the skin.
+	transform::TransformResult t = frontalFace();
+	ASSERT_TRUE(builder.build(fit::IdentityVector::Zero(), t, appearance, 1, 1.0f, layers));
+	ASSERT_EQ(layers.mouthLining.size(), static_cast<std::size_t>(model->vertexCount));
+	for (int v : builder.holes().mouth)
+		EXPECT_EQ(layers.mouthLining[v], 1.0f) << "hole vertex " << v;
+	for (int i = 60; i <= 67; ++i)
+		EXPECT_EQ(layers.mouthLining[model->landmarkVertices[i]], 0.0f) << "landmark " << i;
+	for (int i : { 8, 30, 48, 51, 54, 57 }) // chin, nose, outer lips
+		EXPECT_EQ(layers.mouthLining[model->landmarkVertices[i]], 0.0f) << "landmark " << i;
+	EXPECT_EQ(layers.mouth.amount, 0.0f) << "the same face: nothing drawn";
+
+	// A smile on a closed mouth parts the lips a little: still nothing drawn.
+	t.expression(smile) = 0.8f;
+	ASSERT_TRUE(builder.build(fit::IdentityVector::Zero(), t, appearance, 1, 1.0f, layers));
+	EXPECT_EQ(layers.mouth.amount, 0.0f);
+
+	// A dropped jaw from a closed mouth: the interior, between the target's inner lips.
+	t.expression.setZero();
+	t.expression(jaw) = 0.8f;
+	ASSERT_TRUE(builder.build(fit::IdentityVector::Zero(), t, appearance, 1, 1.0f, layers));
+	const MouthInterior &m = layers.mouth;
+	EXPECT_EQ(m.amount, 1.0f);
+	EXPECT_NEAR(m.axis.norm(), 1.0f, 1e-5f);
+	EXPECT_NEAR(m.axis.x(), 1.0f, 0.05f) << "a frontal, upright face: the mouth runs along the frame's x";
+	const float gap = m.lower[2].y() - m.upper[2].y();
+	EXPECT_GT(gap, 8.0f) << "the lower lip lies below the upper one, pixels apart";
+	EXPECT_NEAR(m.upper[0].x(), 0.0f, 1e-4f);
+	for (int i = 1; i < kMouthLipPoints; ++i)
+		EXPECT_GE(m.upper[i].x(), m.upper[i - 1].x());
+	EXPECT_GT(m.upperTeeth, 0.0f);
+	EXPECT_LT(m.upperTeeth + m.lowerTeeth, gap) << "the cavity shows between the teeth";
+	const auto luma = [](const Eigen::Vector3f &bgr) { return 0.114f * bgr.x() + 0.587f * bgr.y() + 0.299f * bgr.z(); };
+	EXPECT_LT(luma(m.cavity), 0.15f);
+	EXPECT_GT(luma(m.teeth), 0.6f) << "teeth brighter than the skin (albedo 0.6, lit from the camera)";
+	// Where it draws what: the cavity in the middle, teeth under the upper lip, nothing outside.
+	const Eigen::Vector2f across = m.axis, down(-m.axis.y(), m.axis.x());
+	const auto at = [&](float u, float v) { return mouthInteriorAt(m, m.origin + u * across + v * down); };
+	const float middle = m.upper[2].x(), upper = m.upper[2].y(), lower = m.lower[2].y();
+	EXPECT_EQ(at(middle, 0.5f * (upper + lower)).w(), 1.0f);
+	EXPECT_NEAR(luma(at(middle, 0.5f * (upper + lower)).head<3>()), luma(m.cavity), 1e-5f);
+	EXPECT_GT(luma(at(middle, upper + 0.5f * m.upperTeeth).head<3>()), 0.5f) << "an upper tooth";
+	EXPECT_EQ(at(middle, upper - 2.0f).w(), 0.0f) << "above the upper lip";
+	EXPECT_EQ(at(middle, lower + 2.0f).w(), 0.0f) << "below the lower lip";
+
+	// Speech opening the source as far: its own interior, nothing drawn.
+	t.source(jaw) = 0.8f;
+	ASSERT_TRUE(builder.build(fit::IdentityVector::Zero(), t, appearance, 1, 1.0f, layers));
+	EXPECT_EQ(layers.mouth.amount, 0.0f);
+}
+
 // Records what the stage asks of it.
 class RecordingCompositor final : public Compositor
 {

@@ -245,6 +245,7 @@ TEST_F(GlesCompositorTest, AgreesWithTheCpuReference)
 		const char *name;
 		Pose pose;
 		std::vector<std::pair<const char *, float>> source, target;
+		bool interior = false; // the target opens the mouth past the source: the drawn interior shows
 	};
 	const std::vector<Case> cases = {
 		{ "640x480 frontal, smile, open jaw, wide eyes",
@@ -271,6 +272,11 @@ TEST_F(GlesCompositorTest, AgreesWithTheCpuReference)
 		    { "jawOpen", 0.35f },
 		    { "eyeSquint_L", 0.6f },
 		    { "eyeSquint_R", 0.6f } } },
+		{ "640x480 close, turned, a closed mouth dropped open",
+		  { 640, 480, 12.0f, 5.0f, -6.0f, { 0.0f, 1.0f, 34.0f }, 700.0f },
+		  {},
+		  { { "jawOpen", 0.8f }, { "browInnerUp_L", 0.8f }, { "browInnerUp_R", 0.8f } },
+		  true },
 	};
 	for (const Case &c : cases) {
 		SCOPED_TRACE(c.name);
@@ -284,6 +290,9 @@ TEST_F(GlesCompositorTest, AgreesWithTheCpuReference)
 		ASSERT_TRUE(builder.configure(*model_, { c.pose.width, c.pose.height, kLevels }).isOk());
 		FaceLayers layers;
 		ASSERT_TRUE(builder.build(identity_, transformFor(c.pose, source, target), appearance_, 1, 1.0f, layers));
+		if (c.interior) {
+			EXPECT_EQ(layers.mouth.amount, 1.0f);
+		}
 
 		auto cpu = makeCpuCompositor();
 		ASSERT_TRUE(cpu->configure({ c.pose.width, c.pose.height, kLevels }).isOk());

@@ -236,5 +236,63 @@ TEST(CpuCompositor, AWiderEyeShowsTheSourceEyeStretchedToTheNewLids)
 	}
 }
 
+TEST(CpuCompositor, AnOpenedMouthShowsADarkCavityAndTeethNotStretchedLips)
+{
+	Scene s;
+	if (!makeScene(s))
+		GTEST_SKIP() << "no face model at " << kFaceModel;
+	s.transform.translation = Eigen::Vector3f(0.0f, 1.0f, 32.0f); // close: the mouth is tens of pixels
+	s.transform.expression(s.model->expressionIndex("jawOpen")) = 0.8f;
+	FaceLayers layers;
+	ASSERT_TRUE(s.builder.build(fit::IdentityVector::Zero(), s.transform, s.appearance, 1, 1.0f, layers));
+	ASSERT_EQ(layers.mouth.amount, 1.0f);
+	// The source's mouth area in a flat skin colour: without the interior the opening shows it.
+	const cv::Vec3b skin(110, 140, 190);
+	const auto project = [&](std::span<const Eigen::Vector3f> positions, int landmark) {
+		const Eigen::Vector3f &p = positions[s.model->landmarkVertices[landmark]];
+		return cv::Point(static_cast<int>(std::lround(layers.camera.focalPx * p.x() / p.z() + layers.camera.cx)),
+				 static_cast<int>(std::lround(layers.camera.focalPx * p.y() / p.z() + layers.camera.cy)));
+	};
+	std::vector<cv::Point> outer, inner;
+	for (int i = 48; i <= 59; ++i)
+		outer.push_back(project(layers.sourcePositions, i));
+	for (int i = 60; i <= 67; ++i)
+		inner.push_back(project(layers.targetPositions, i));
+	cv::Rect lips = cv::boundingRect(outer);
+	lips -= cv::Point(10, 10), lips += cv::Size(20, 40);
+	s.frame(lips).setTo(skin);
+	auto compositor = makeCpuCompositor();
+	ASSERT_TRUE(compositor->configure({ kW, kH, 5 }).isOk());
+	cv::Mat out = s.frame.clone();
+	ASSERT_TRUE(compositor->compose(layers, moodcam::test::bgrView(out))) << compositor->lastError();
+
+	// Inside the target's inner lips, off their edge (where the blend mixes).
+	cv::Mat opening(kH, kW, CV_8U, cv::Scalar(0));
+	cv::fillPoly(opening, std::vector<std::vector<cv::Point>> { inner }, 255);
+	cv::erode(opening, opening, cv::Mat::ones(5, 5, CV_8U));
+	const int pixels = cv::countNonZero(opening);
+	ASSERT_GT(pixels, 150) << "jawOpen 0.8 opens the mouth by many pixels at this distance";
+	cv::Mat grey;
+	cv::cvtColor(out, grey, cv::COLOR_BGR2GRAY);
+	double darkest = 255.0, brightest = 0.0;
+	cv::minMaxLoc(grey, &darkest, &brightest, nullptr, nullptr, opening);
+	const double skinGrey = 0.114 * skin[0] + 0.587 * skin[1] + 0.299 * skin[2];
+	const cv::Rect box = cv::boundingRect(inner);
+	const int middle = box.x + box.width / 2;
+	// The middle column from the upper lip down: teeth (bright) first, then the cavity (dark).
+	int firstInside = -1;
+	for (int y = box.y; y < box.y + box.height && firstInside < 0; ++y)
+		if (opening.at<uchar>(y, middle))
+			firstInside = y;
+	ASSERT_GE(firstInside, 0);
+	const double cavity = cv::mean(grey, opening & (grey < 0.5 * skinGrey))[0];
+	const int cavityPixels = cv::countNonZero(opening & (grey < 0.5 * skinGrey));
+	std::printf("opened mouth: %d px inside; grey %.0f..%.0f (skin %.0f); %d px of cavity at %.0f; at the top of the middle %d\n", pixels,
+		    darkest, brightest, skinGrey, cavityPixels, cavity, grey.at<uchar>(firstInside, middle));
+	EXPECT_GE(cavityPixels, pixels / 3) << "a dark cavity, not the skin stretched";
+	EXPECT_LT(darkest, 0.3 * skinGrey);
+	EXPECT_GT(grey.at<uchar>(firstInside, middle), skinGrey) << "an upper tooth under the upper lip";
+}
+
 } // namespace
 } // namespace moodcam::composite
