@@ -51,6 +51,15 @@ Result<ExpressionMapper> ExpressionMapper::load(const nn::ModelFile &file, const
 			    std::move(*dy),
 			    Eigen::Map<const ExpressionVector>(meanX->data()),
 			    Eigen::Map<const ExpressionVector>(meanY->data()) };
+		if (file.find(pairTensorName(target, "floor"))) {
+			auto floor = nn::readFloats(file, pairTensorName(target, "floor"), { n });
+			if (!floor)
+				return floor.status();
+			pair.floor = Eigen::Map<const ExpressionVector>(floor->data());
+			if (!(pair.floor.array() >= 0.0f).all() || !(pair.floor.array() <= 1.0f).all())
+				return invalidArgument("model '" + file.source() + "': tensor '" + pairTensorName(target, "floor") +
+						       "' holds a weight outside 0..1");
+		}
 		if (loaded == 0)
 			mapper.neutralMean_ = pair.meanX;
 		mapper.pairs_[t].emplace(std::move(pair));
@@ -94,6 +103,7 @@ bool ExpressionMapper::map(Expression source, Expression target, const Expressio
 	}
 	Pair &to = *pairs_[index(target)];
 	to.g.run(neutral.data(), out.data());
+	out = out.cwiseMax(to.floor);
 	to.dy.run(out.data(), &confidence);
 	return true;
 }

@@ -7,6 +7,11 @@
 //   T.dx  D_X: neutral is real  53 → … → 1
 //   T.dy  D_Y: T is real        53 → … → 1
 //   T.mean_x, T.mean_y          F32 [53], the domains' mean vectors X̄, Ȳ (the linear baseline, Eq. 7)
+//   T.floor (optional)          F32 [53] in 0..1, the least of each shape the target shows:
+//                               G's output is raised to it, max(G(v), floor). G learnt from our
+//                               synthetic faces draws some targets too faintly to be seen on real
+//                               ones; the floor is what a person (and an independent classifier)
+//                               needs to see to tell the target. Intensity scales it with the rest.
 #pragma once
 
 #include "core/base/expression.hpp"
@@ -38,6 +43,7 @@ public:
 	// v in the source domain → out in the target's; confidence = the target's discriminator on
 	// out (D_Y for a target, D_X of the source's pair for neutral; 1 when source == target).
 	// Source and target non-neutral and different: F_source, then G_target (sad → neutral → angry).
+	// A target's output is at least its floor.
 	// False (out = v, confidence 0) when canMap() is false.
 	bool map(Expression source, Expression target, const ExpressionVector &v, ExpressionVector &out, float &confidence) noexcept;
 	// The paper's linear baseline (Eq. 7): y = x − X̄ + Ȳ, clamped to [0, 1], relayed the same way.
@@ -49,6 +55,7 @@ private:
 	struct Pair {
 		nn::MlpS8 g, f, dx, dy;
 		ExpressionVector meanX, meanY;
+		ExpressionVector floor = ExpressionVector::Zero();
 	};
 	std::array<std::optional<Pair>, kNumTargetExpressions> pairs_;
 	ExpressionVector neutralMean_ = ExpressionVector::Zero();

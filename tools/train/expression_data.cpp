@@ -102,6 +102,22 @@ const std::vector<NamedTerm> kPrototypeTerms[kNumTargetExpressions] = {
 	  { "jawOpen", 0.3f } },
 };
 
+// The least each target shows, in Expression order. Chosen on real neutral faces with the
+// yardstick (tools/eval, docs/real_faces.md): the EMFACS prototypes above, as the generators
+// learnt them, were too faint to be told. Angry closed-lipped (AU4+AU7+AU23) read as neutral at
+// any weight; the classifier, as people do, reads anger in lowered brows with a snarl that bares
+// the teeth (AU4+AU9+AU10+AU15+AU25). Surprise needs the jaw dropped well open (AU26/27).
+const std::vector<NamedTerm> kVisibleTerms[kNumTargetExpressions] = {
+	/* neutral   */ {},
+	/* happy     */ {},
+	/* sad       AU1+AU15+AU17 */ { { "browInnerUp_*", 1.0f }, { "mouthFrown_*", 1.0f }, { "mouthShrugLower", 0.6f } },
+	/* angry     AU4+AU9+AU10+AU15+AU25 */
+	{ { "browDown_*", 1.0f }, { "noseSneer_*", 0.7f }, { "mouthUpperUp_*", 0.7f }, { "mouthFrown_*", 0.6f }, { "jawOpen", 0.4f } },
+	/* surprised AU1+AU2+AU5+AU27 */ { { "browInnerUp_*", 1.0f }, { "browOuterUp_*", 1.0f }, { "eyeWide_*", 1.0f }, { "jawOpen", 0.7f } },
+	/* disgusted */ {},
+	/* fearful   */ {},
+};
+
 const std::vector<NamedTerm> kBrowEmphasisTerms = { { "browInnerUp_*", 1.0f }, { "browOuterUp_*", 0.7f } };
 // One-sided shapes a face can hold at rest; each is listed per side so that a pick is one-sided.
 const std::vector<NamedTerm> kRestingTerms = {
@@ -427,6 +443,23 @@ const std::array<std::string, kNumExpressions> &ictShapeNames()
 		"mouthStretch_R",   "mouthUpperUp_L",  "mouthUpperUp_R",  "noseSneer_L",   "noseSneer_R",
 	};
 	return names;
+}
+
+ExpressionVector visibleTargetFloor(Expression t)
+{
+	ExpressionVector floor = ExpressionVector::Zero();
+	const int e = static_cast<int>(t);
+	if (e < 0 || e >= kNumTargetExpressions)
+		return floor;
+	for (const NamedTerm &n : kVisibleTerms[e]) {
+		const std::string_view name = n.name;
+		const bool sided = name.ends_with("_*");
+		const std::string base(name.substr(0, sided ? name.size() - 2 : name.size()));
+		for (const std::string &full : sided ? std::vector<std::string> { base + "_L", base + "_R" } : std::vector<std::string> { base })
+			if (Result<int> index = findShape(ictShapeNames(), full))
+				floor(*index) = n.weight;
+	}
+	return floor;
 }
 
 Result<ExpressionSynth> ExpressionSynth::create(const std::array<std::string, kNumExpressions> &shapeNames, const SynthSettings &settings)

@@ -77,6 +77,11 @@ using ExpressionVector = Eigen::Matrix<float, fit::kNumExpressions, 1>;
 // moodcam-track writes and the order of ExpressionVector.
 const std::array<std::string, fit::kNumExpressions> &ictShapeNames();
 
+// What target t shows at least at intensity 1 (the maps' "<t>.floor", v* = max(G(v), floor)):
+// the action units by which an independent expression classifier, and a person, tell the target
+// on real faces. Zero for neutral and for a target without one.
+ExpressionVector visibleTargetFloor(Expression t);
+
 struct ExpressionSequence {
 	Expression domain = Expression::Neutral;
 	float fps = 30.0f;

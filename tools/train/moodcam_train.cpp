@@ -6,6 +6,7 @@
 // (--data happy=clip.csv), so a maker can train on recordings of their own.
 #include "core/nn/mlp.hpp"
 #include "core/nn/model_file.hpp"
+#include "core/transform/expression_mapper.hpp"
 #include "tools/train/cyclegan.hpp"
 #include "tools/train/expression_data.hpp"
 #include "tools/train/int8_rounding.hpp"
@@ -290,6 +291,13 @@ void plotLosses(const std::vector<train::LossPoint> &history, Expression target,
 		die(s.message());
 }
 
+Status addFloor(nn::ModelFile &bundle, Expression target)
+{
+	const train::ExpressionVector floor = train::visibleTargetFloor(target);
+	return bundle.add(transform::pairTensorName(target, "floor"), nn::DType::F32, { fit::kNumExpressions },
+			  std::span<const float>(floor.data(), floor.size()));
+}
+
 } // namespace
 
 int main(int argc, char **argv)
@@ -303,8 +311,17 @@ int main(int argc, char **argv)
 			if (!part)
 				die(part.status().message());
 			for (const nn::Tensor &t : part->tensors())
-				if (Status s = joined.add(t.name, t.dtype, t.shape, std::span<const std::byte>(t.data)); !s)
-					die("'" + path + "': " + s.message());
+				if (!t.name.ends_with(".floor"))
+					if (Status s = joined.add(t.name, t.dtype, t.shape, std::span<const std::byte>(t.data)); !s)
+						die("'" + path + "': " + s.message());
+		}
+		// The floors are the table's (expression_data.cpp), not the parts': a bundle merged on its
+		// own takes the table's current floors without training again.
+		for (int e = 1; e < kNumTargetExpressions; ++e) {
+			const auto target = static_cast<Expression>(e);
+			if (joined.find(transform::pairTensorName(target, "g.l0.weight")))
+				if (Status s = addFloor(joined, target); !s)
+					die(s.message());
 		}
 		if (Status s = joined.writeFile(a.out); !s)
 			die(s.message());
@@ -360,6 +377,8 @@ int main(int argc, char **argv)
 		if (s)
 			s = bundle.add(prefix + ".mean_y", nn::DType::F32, { fit::kNumExpressions },
 				       std::span<const float>(meanY.data(), meanY.size()));
+		if (s)
+			s = addFloor(bundle, target);
 		if (!s)
 			die(s.message());
 		const Int8Error eg = int8Error(g, bundle, prefix + ".g", x), ef = int8Error(f, bundle, prefix + ".f", y);

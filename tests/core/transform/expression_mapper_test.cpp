@@ -83,6 +83,43 @@ TEST(ExpressionMapper, LinearBaselineIsEquationSeven)
 	EXPECT_FALSE(mapper->mapLinear(Expression::Neutral, Expression::Angry, v, out));
 }
 
+// A target's floor: G's output raised to it, directly and relayed; neutral has none; an old
+// bundle without one maps as G alone.
+TEST(ExpressionMapper, RaisesATargetToItsFloor)
+{
+	const nn::ModelFile plain = randomBundle({ Expression::Sad, Expression::Angry });
+	ExpressionVector floor = ExpressionVector::Zero();
+	floor(0) = 1.0f, floor(5) = 0.7f, floor(26) = 0.4f;
+	nn::ModelFile withFloor;
+	for (const nn::Tensor &t : plain.tensors())
+		ASSERT_TRUE(withFloor.add(t.name, t.dtype, t.shape, std::span<const std::byte>(t.data)));
+	ASSERT_TRUE(withFloor.add("angry.floor", nn::DType::F32, { 53 }, std::span<const float>(floor.data(), 53)));
+	auto floored = ExpressionMapper::load(std::move(nn::ModelFile::parse(withFloor.serialize(), "maps.mcm").value()), nn::referenceKernels());
+	auto unfloored = ExpressionMapper::load(plain, nn::referenceKernels());
+	ASSERT_TRUE(floored) << floored.status().message();
+	ASSERT_TRUE(unfloored) << unfloored.status().message();
+	nn::MlpS8 dyAngry = load(plain, "angry.dy", 1);
+	std::mt19937 rng(5);
+	for (int trial = 0; trial < 20; ++trial) {
+		const ExpressionVector v = test::randomExpression(rng);
+		for (Expression source : { Expression::Neutral, Expression::Sad }) {
+			ExpressionVector g, out;
+			float gConfidence = 0.0f, confidence = 0.0f;
+			ASSERT_TRUE(unfloored->map(source, Expression::Angry, v, g, gConfidence));
+			ASSERT_TRUE(floored->map(source, Expression::Angry, v, out, confidence));
+			EXPECT_EQ(out, g.cwiseMax(floor));
+			EXPECT_EQ(confidence, run1(dyAngry, out)) << "the discriminator judges what goes out";
+			ASSERT_TRUE(floored->map(source, Expression::Sad, v, out, confidence));
+			ASSERT_TRUE(unfloored->map(source, Expression::Sad, v, g, gConfidence));
+			EXPECT_EQ(out, g) << "sad has no floor in this bundle";
+		}
+		ExpressionVector out;
+		float confidence = 0.0f;
+		ASSERT_TRUE(floored->map(Expression::Angry, Expression::Neutral, v, out, confidence));
+		EXPECT_LT(out(0), 1.0f) << "neutral has no floor";
+	}
+}
+
 TEST(ExpressionMapper, RefusesABadBundle)
 {
 	nn::ModelFile other;
@@ -101,6 +138,18 @@ TEST(ExpressionMapper, RefusesABadBundle)
 	auto noMean = ExpressionMapper::load(randomBundle({ Expression::Sad }, nullptr, 1, "mean_y"), nn::referenceKernels());
 	ASSERT_FALSE(noMean);
 	EXPECT_NE(noMean.status().message().find("tensor 'sad.mean_y' is missing"), std::string::npos) << noMean.status().message();
+
+	nn::ModelFile badFloor;
+	const nn::ModelFile sad = randomBundle({ Expression::Sad });
+	for (const nn::Tensor &t : sad.tensors())
+		ASSERT_TRUE(badFloor.add(t.name, t.dtype, t.shape, std::span<const std::byte>(t.data)));
+	ExpressionVector floor = ExpressionVector::Zero();
+	floor(3) = 1.5f;
+	ASSERT_TRUE(badFloor.add("sad.floor", nn::DType::F32, { 53 }, std::span<const float>(floor.data(), 53)));
+	auto outside = ExpressionMapper::load(std::move(nn::ModelFile::parse(badFloor.serialize(), "maps.mcm").value()), nn::referenceKernels());
+	ASSERT_FALSE(outside);
+	EXPECT_NE(outside.status().message().find("model 'maps.mcm': tensor 'sad.floor' holds a weight outside 0..1"), std::string::npos)
+		<< outside.status().message();
 }
 
 } // namespace

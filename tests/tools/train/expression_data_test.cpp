@@ -245,6 +245,37 @@ TEST(ExpressionSynth, PrototypesFollowEmfacs)
 		EXPECT_TRUE((synth.prototype(d).array() >= 0.0f && synth.prototype(d).array() <= 1.0f).all()) << expressionName(d);
 }
 
+TEST(VisibleTargetFloor, NamesTheActionUnitsEachTargetIsToldBy)
+{
+	const auto &names = ictShapeNames();
+	const auto at = [&](Expression e, const char *shape) {
+		const int i = static_cast<int>(std::find(names.begin(), names.end(), shape) - names.begin());
+		EXPECT_LT(i, fit::kNumExpressions) << shape;
+		return visibleTargetFloor(e)(i);
+	};
+	EXPECT_EQ(visibleTargetFloor(Expression::Neutral).sum(), 0.0f);
+	EXPECT_EQ(visibleTargetFloor(Expression::Happy).sum(), 0.0f) << "the generator's smile is seen as it is";
+	EXPECT_EQ(at(Expression::Sad, "browInnerUp_L"), 1.0f);
+	EXPECT_EQ(at(Expression::Sad, "mouthFrown_R"), 1.0f);
+	EXPECT_EQ(at(Expression::Angry, "browDown_L"), 1.0f);
+	EXPECT_EQ(at(Expression::Angry, "browDown_R"), 1.0f);
+	EXPECT_GT(at(Expression::Angry, "mouthUpperUp_L"), 0.5f) << "the snarl bares the teeth";
+	EXPECT_GT(at(Expression::Surprised, "jawOpen"), 0.5f);
+	EXPECT_EQ(at(Expression::Surprised, "eyeWide_R"), 1.0f);
+	for (int e = 0; e < kNumTargetExpressions; ++e) {
+		const ExpressionVector f = visibleTargetFloor(static_cast<Expression>(e));
+		EXPECT_GE(f.minCoeff(), 0.0f);
+		EXPECT_LE(f.maxCoeff(), 1.0f);
+		// Both sides alike: a floor never makes a face one-sided.
+		for (int j = 0; j < fit::kNumExpressions; ++j)
+			if (names[j].ends_with("_L")) {
+				const std::string right = names[j].substr(0, names[j].size() - 2) + "_R";
+				const int k = static_cast<int>(std::find(names.begin(), names.end(), right) - names.begin());
+				EXPECT_EQ(f(j), f(k)) << names[j];
+			}
+	}
+}
+
 TEST(ExpressionSynth, EachEmotionMovesItsPrototypeShapes)
 {
 	const ExpressionSynth synth = makeSynth();

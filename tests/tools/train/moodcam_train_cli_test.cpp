@@ -46,6 +46,50 @@ TEST(MoodcamTrainCli, WritesABundleTheBoxLoadsAndALossPlot)
 	EXPECT_TRUE(std::filesystem::exists(dir / "plots/loss_sad.png"));
 }
 
+// Every target in a bundle carries the floor of the table, trained or merged: a merge of a bundle
+// on its own replaces an old floor with the table's and leaves the networks byte for byte.
+TEST(MoodcamTrainCli, BundlesCarryTheTargetsVisibleFloors)
+{
+	test::TempDir dir;
+	auto args = quick(dir);
+	args.insert(args.end(), { "--targets", "sad,surprised" });
+	ASSERT_EQ(runProcess(args).exitCode, 0);
+	const auto floorOf = [](const nn::ModelFile &file, const char *name) {
+		auto floor = nn::readFloats(file, std::string(name) + ".floor", { fit::kNumExpressions });
+		EXPECT_TRUE(floor) << floor.status().message();
+		return floor ? *floor : std::vector<float>();
+	};
+	const auto expect = [](Expression e) {
+		const train::ExpressionVector v = train::visibleTargetFloor(e);
+		return std::vector<float>(v.data(), v.data() + v.size());
+	};
+	auto trained = nn::ModelFile::readFile(dir / "maps.mcm");
+	ASSERT_TRUE(trained) << trained.status().message();
+	EXPECT_EQ(floorOf(*trained, "sad"), expect(Expression::Sad));
+	EXPECT_EQ(floorOf(*trained, "surprised"), expect(Expression::Surprised));
+
+	// An old bundle's floor (here all ones) gives way to the table's.
+	nn::ModelFile old;
+	for (const nn::Tensor &t : trained->tensors())
+		if (t.name != "sad.floor") {
+			ASSERT_TRUE(old.add(t.name, t.dtype, t.shape, std::span<const std::byte>(t.data)));
+		}
+	const std::vector<float> ones(fit::kNumExpressions, 1.0f);
+	ASSERT_TRUE(old.add("sad.floor", nn::DType::F32, { fit::kNumExpressions }, std::span<const float>(ones)));
+	ASSERT_TRUE(old.writeFile(dir / "old.mcm"));
+	const auto r = runProcess({ binPath("moodcam-train"), "--merge", dir / "old.mcm", "--out", dir / "merged.mcm" });
+	ASSERT_EQ(r.exitCode, 0) << r.err;
+	auto merged = nn::ModelFile::readFile(dir / "merged.mcm");
+	ASSERT_TRUE(merged) << merged.status().message();
+	EXPECT_EQ(floorOf(*merged, "sad"), expect(Expression::Sad));
+	EXPECT_EQ(merged->tensors().size(), trained->tensors().size());
+	for (const nn::Tensor &t : trained->tensors()) {
+		const nn::Tensor *m = merged->find(t.name);
+		ASSERT_NE(m, nullptr) << t.name;
+		EXPECT_TRUE(m->data == t.data) << t.name;
+	}
+}
+
 TEST(MoodcamTrainCli, IsDeterministicForASeed)
 {
 	test::TempDir a, b;
