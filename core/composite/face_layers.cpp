@@ -238,7 +238,7 @@ bool FaceLayerBuilder::build(const fit::IdentityVector &identity, const transfor
 // (mean of the three gaps 61–67, 62–66, 63–65), as a share of the mouth's width, and fully
 // replaces the warped source this much later. A smile's parting stays below the start. Speech
 // opens the source's own mouth, whose inside the warp keeps.
-constexpr float kInteriorStart = 0.12f, kFullInterior = 0.15f;
+constexpr float kInteriorStart = 0.2f, kFullInterior = 0.15f;
 // The upper teeth show about 0.15 mouth widths under the upper lip, the lower ones 0.07 over the
 // lower lip (the lower lip covers more of them); in a narrow opening, less.
 constexpr float kUpperTeeth = 0.15f, kUpperTeethOfGap = 0.35f;

@@ -2,6 +2,8 @@
 // side, and the landmark stage, run on both halves, says the mouth opened as the user's did and
 // nothing outside the face changed.
 #include "core/base/image.hpp"
+#include "core/fit/face_model.hpp"
+#include "core/nn/model_file.hpp"
 #include "firmware/face_models.hpp"
 #include "tests/support/cv_images.hpp"
 #include "tests/support/run_process.hpp"
@@ -11,9 +13,12 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -46,6 +51,69 @@ std::unique_ptr<Stage> landmarkStage(int width, int height)
 	return std::move(stage.value());
 }
 
+// Correlation of two series of the same length.
+double correlationOf(const std::vector<double> &a, const std::vector<double> &b)
+{
+	double ma = 0.0, mb = 0.0;
+	for (std::size_t k = 0; k < a.size(); ++k)
+		ma += a[k] / a.size(), mb += b[k] / a.size();
+	double sxy = 0.0, sxx = 0.0, syy = 0.0;
+	for (std::size_t k = 0; k < a.size(); ++k) {
+		sxy += (a[k] - ma) * (b[k] - mb);
+		sxx += (a[k] - ma) * (a[k] - ma), syy += (b[k] - mb) * (b[k] - mb);
+	}
+	return sxy / std::sqrt(sxx * syy + 1e-30);
+}
+
+// The mouth's inner opening (mean of the gaps 61/67, 62/66, 63/65) of the tracked weights and of v*
+// in the face model's geometry, as a share of its inter-ocular distance, per composited trace row.
+void traceOpenings(const fit::FaceModel &model, const std::string &trace, std::vector<double> &tracked, std::vector<double> &mapped)
+{
+	std::ifstream in(trace);
+	std::string line;
+	ASSERT_TRUE(std::getline(in, line)) << trace;
+	std::vector<std::string> header;
+	for (std::stringstream ss(line); std::getline(ss, line, ',');)
+		header.push_back(line);
+	const auto column = [&](const std::string &name) {
+		const auto at = std::find(header.begin(), header.end(), name);
+		EXPECT_NE(at, header.end()) << name;
+		return static_cast<std::size_t>(at - header.begin());
+	};
+	const auto eye = [&](int first) {
+		Eigen::Vector3f c = Eigen::Vector3f::Zero();
+		for (int i = first; i < first + 6; ++i)
+			c += model.neutral[model.landmarkVertices[i]] / 6.0f;
+		return c;
+	};
+	const double iod = (eye(36) - eye(42)).norm();
+	const int pairs[3][2] = { { 61, 67 }, { 62, 66 }, { 63, 65 } };
+	std::vector<double> perWeight(fit::kNumExpressions, 0.0);
+	std::vector<std::size_t> own(fit::kNumExpressions), target(fit::kNumExpressions);
+	for (int j = 0; j < fit::kNumExpressions; ++j) {
+		for (const auto &p : pairs)
+			perWeight[j] += (model.expressionDelta(j, model.landmarkVertices[p[0]]).y() -
+					 model.expressionDelta(j, model.landmarkVertices[p[1]]).y()) /
+					(3.0 * iod);
+		own[j] = column(model.expressionNames[j]);
+		target[j] = column("mapped_" + model.expressionNames[j]);
+	}
+	const std::size_t reason = column("reason");
+	while (std::getline(in, line)) {
+		std::vector<std::string> f;
+		for (std::stringstream ss(line); std::getline(ss, line, ',');)
+			f.push_back(line);
+		ASSERT_EQ(f.size(), header.size());
+		if (f[reason] != "composited")
+			continue;
+		double a = 0.0, b = 0.0;
+		for (int j = 0; j < fit::kNumExpressions; ++j)
+			a += perWeight[j] * std::stod(f[own[j]]), b += perWeight[j] * std::stod(f[target[j]]);
+		tracked.push_back(a);
+		mapped.push_back(b);
+	}
+}
+
 // PSNR of b against a over the pixels outside box (8-bit BGR).
 double psnrOutside(const cv::Mat &a, const cv::Mat &b, const FaceBox &box)
 {
@@ -72,13 +140,17 @@ TEST(CompositeAcceptance, LipsStayOnTheUserAndOnlyTheFaceChanges)
 		GTEST_SKIP() << "an acceptance measurement: Release only (the sanitizer build runs the firmware's CLI tests)";
 	if (!std::filesystem::exists(kDemo) || !std::filesystem::exists(MOODCAM_MODEL_DIR "/expression_maps.mcm"))
 		GTEST_SKIP() << "needs the demo clip " << kDemo << " and the models (native build)";
+	auto modelFile = nn::ModelFile::readFile(MOODCAM_MODEL_DIR "/face_model.mcm");
+	ASSERT_TRUE(modelFile) << modelFile.status().message();
+	auto model = fit::FaceModel::load(*modelFile);
+	ASSERT_TRUE(model) << model.status().message();
 	for (const char *expression : { "happy", "sad", "angry", "surprised" }) {
 		SCOPED_TRACE(expression);
 		TempDir dir;
 		const ProcessResult r =
 			runProcess({ binPath("moodcam"), "--config", MOODCAM_SOURCE_DIR "/config/moodcam.toml", "--model-dir",
 				     MOODCAM_MODEL_DIR, "--input", kDemo, "--frames", std::to_string(kFrames), "--expression", expression,
-				     "--side-by-side", "--output", dir / "%06d.png", "--stats" });
+				     "--side-by-side", "--output", dir / "%06d.png", "--stats", "--trace", dir / "trace.csv" });
 		ASSERT_EQ(r.exitCode, 0) << r.err;
 		const auto composited = r.out.find("\"composited\":");
 		ASSERT_NE(composited, std::string::npos) << r.out;
@@ -157,26 +229,35 @@ TEST(CompositeAcceptance, LipsStayOnTheUserAndOnlyTheFaceChanges)
 		std::printf("%s: %g frames changed; lips: mean %.2f %% of the IOD, worst frame %.2f %%; PSNR outside the face box: worst "
 			    "frame %.1f dB (outside the landmarks' box: %.1f dB)\n",
 			    expression, changedFrames, 100.0 * lipMean, 100.0 * lipWorst, psnrWorst, psnrLandmarkBoxWorst);
-		double meanIn = 0.0, meanOut = 0.0, diff = 0.0;
+		double diff = 0.0;
 		for (std::size_t k = 0; k < openIn.size(); ++k)
-			meanIn += openIn[k] / openIn.size(), meanOut += openOut[k] / openIn.size(),
-				diff += (openOut[k] - openIn[k]) / openIn.size();
-		double sxy = 0.0, sxx = 0.0, syy = 0.0;
-		for (std::size_t k = 0; k < openIn.size(); ++k) {
-			sxy += (openIn[k] - meanIn) * (openOut[k] - meanOut);
-			sxx += (openIn[k] - meanIn) * (openIn[k] - meanIn), syy += (openOut[k] - meanOut) * (openOut[k] - meanOut);
-		}
-		const double correlation = sxy / std::sqrt(sxx * syy + 1e-30);
+			diff += (openOut[k] - openIn[k]) / openIn.size();
+		const double correlation = correlationOf(openIn, openOut);
 		std::printf("%s: inner-lip opening, output minus input: mean %.2f %% of the IOD; correlation %.3f over %zu frames\n",
 			    expression, 100.0 * diff, correlation, openIn.size());
+		// The same in the geometry the compositor is given: v* against the tracked weights.
+		std::vector<double> tracked, mapped;
+		traceOpenings(*model, dir / "trace.csv", tracked, mapped);
+		ASSERT_GE(tracked.size(), static_cast<std::size_t>(kFrames / 2));
+		double geometricDiff = 0.0;
+		for (std::size_t k = 0; k < tracked.size(); ++k)
+			geometricDiff += (mapped[k] - tracked[k]) / tracked.size();
+		const double geometricCorrelation = correlationOf(tracked, mapped);
+		std::printf("%s: inner-lip opening of v* minus the tracked one: mean %.2f %% of the IOD; correlation %.3f over %zu frames\n",
+			    expression, 100.0 * geometricDiff, geometricCorrelation, tracked.size());
 		EXPECT_GE(changedFrames, kFrames / 2);
 		// The lips keep the speech: the opening follows the user's; the mouth corners are free.
-		// Surprise opens the mouth by its own amount on top of the speech; there the rendered mouth
-		// is stretched lip skin without a cavity, and the network reads its inner lips poorly
-		// (correlation 0.53): measured and shown, held only to never closing the mouth.
-		if (std::string(expression) == "surprised") {
-			EXPECT_GE(diff, -0.01) << "surprise never closes the mouth";
+		// In the geometry every target holds it exactly, speech on top of the target's own opening.
+		EXPECT_GE(geometricCorrelation, 0.99) << "v*'s inner-lip opening against the tracked one";
+		// Angry and surprised open the mouth by their own amount (a snarl, a dropped jaw; their floors)
+		// and show the drawn interior. On their output the network reads the inner lips poorly
+		// (correlation about 0.45): measured and shown, held only to opening the mouth, never closing it.
+		const bool opensTheMouth = std::string(expression) == "angry" || std::string(expression) == "surprised";
+		if (opensTheMouth) {
+			EXPECT_GE(geometricDiff, 0.05) << "the target opens the mouth";
+			EXPECT_GE(diff, -0.01) << "the target never closes the mouth";
 		} else {
+			EXPECT_LE(std::fabs(geometricDiff), 0.03) << "v*'s inner-lip opening, minus the tracked one, mean over frames";
 			EXPECT_GE(correlation, 0.9) << "inner-lip opening of the output against the input's";
 			EXPECT_LE(std::fabs(diff), 0.03) << "inner-lip opening, output minus input, mean over frames";
 		}

@@ -110,7 +110,7 @@ const std::vector<NamedTerm> kPrototypeTerms[kNumTargetExpressions] = {
 const std::vector<NamedTerm> kVisibleTerms[kNumTargetExpressions] = {
 	/* neutral   */ {},
 	/* happy     */ {},
-	/* sad       AU1+AU15+AU17 */ { { "browInnerUp_*", 1.0f }, { "mouthFrown_*", 1.0f }, { "mouthShrugLower", 0.6f } },
+	/* sad       AU1+AU15 */ { { "browInnerUp_*", 1.0f }, { "mouthFrown_*", 1.0f } },
 	/* angry     AU4+AU9+AU10+AU15+AU25 */
 	{ { "browDown_*", 1.0f }, { "noseSneer_*", 0.7f }, { "mouthUpperUp_*", 0.7f }, { "mouthFrown_*", 0.6f }, { "jawOpen", 0.4f } },
 	/* surprised AU1+AU2+AU5+AU27 */ { { "browInnerUp_*", 1.0f }, { "browOuterUp_*", 1.0f }, { "eyeWide_*", 1.0f }, { "jawOpen", 0.7f } },
