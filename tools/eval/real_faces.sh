@@ -4,11 +4,13 @@
 # scores the output frames after calibration and fade-in against the untouched ones.
 #
 # Usage: tools/eval/real_faces.sh [BUILD_DIR] [TARGET...]    (default build/native; happy sad angry surprised)
+#   MOODCAM_EVAL_SOURCE=happy   the faces upstream calls happy instead (a smiling user; at most 6)
 # Needs the native build (moodcam, moodcam-frame-faces, the models), ffmpeg and tools/eval/setup.sh.
 set -euo pipefail
 cd "$(dirname "$(readlink -f "${BASH_SOURCE[0]}")")/../.."
 build="${1:-build/native}"
 work_suffix="${MOODCAM_EVAL_SUFFIX:-}"
+source_class="${MOODCAM_EVAL_SOURCE:-neutral}"
 shift || true
 targets=("$@")
 [[ ${#targets[@]} -gt 0 ]] || targets=(happy sad angry surprised)
@@ -16,18 +18,20 @@ bash tools/eval/setup.sh
 work="$build/eval$work_suffix"
 rm -rf "$work" && mkdir -p "$work/framed"
 "$build/bin/moodcam-frame-faces" --list tests/data/real_faces/photos.json --assets build/assets --shared ../shared --out "$work/framed" >/dev/null
-# The faces upstream calls neutral on their framed picture (tests/data/real_faces/framed_upstream.jsonl).
+# The faces upstream calls neutral (or the source class) on their framed picture
+# (tests/data/real_faces/framed_upstream.jsonl).
 mapfile -t faces < <(node -e '
   const lines = require("fs").readFileSync(process.argv[1], "utf8").trim().split("\n");
+  let shown = 0;
   for (const l of lines) {
     const d = JSON.parse(l);
     const c = (f) => Math.hypot(f.box[0] + f.box[2] / 2 - 640, f.box[1] + f.box[3] / 2 - 360);
     const f = d.faces.sort((a, b) => c(a) - c(b))[0];
     if (!f || c(f) > 100) continue;
     const top = Object.entries(f.expressions).sort((a, b) => b[1] - a[1])[0][0];
-    if (top === "neutral") console.log(d.image.replace(/\.png$/, ""));
-  }' tests/data/real_faces/framed_upstream.jsonl)
-echo "neutral faces: ${faces[*]}"
+    if (top === process.argv[2] && shown++ < 6) console.log(d.image.replace(/\.png$/, ""));
+  }' tests/data/real_faces/framed_upstream.jsonl "$source_class")
+echo "$source_class faces: ${faces[*]}"
 # 90 frames: 30 to learn the person, 3 for the appearance, then the 300 ms fade; frames 55.. are scored.
 skip=55
 for face in "${faces[@]}"; do
