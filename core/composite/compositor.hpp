@@ -67,11 +67,18 @@ struct CompositorSettings {
 // u along the inner corners (landmark 60 at u = 0, towards 64), v at right angles, down the face
 // (the frame's y turned with the axis). Each lip is a polyline of kMouthLipPoints (u, v) corner to corner, u increasing.
 inline constexpr int kMouthLipPoints = 5;
+inline std::array<Eigen::Vector2f, kMouthLipPoints> zeroLip() noexcept
+{
+	std::array<Eigen::Vector2f, kMouthLipPoints> lip;
+	lip.fill(Eigen::Vector2f::Zero());
+	return lip;
+}
 struct MouthInterior {
 	float amount = 0.0f; // 0..1: how much the drawn interior replaces the warped source
 	Eigen::Vector2f origin = Eigen::Vector2f::Zero(); // landmark 60, frame pixels
 	Eigen::Vector2f axis = Eigen::Vector2f::UnitX(); // unit, landmark 60 towards 64
-	std::array<Eigen::Vector2f, kMouthLipPoints> upper {}, lower {}; // inner lips, mouth frame
+	// Inner lips, mouth frame. Eigen leaves a vector's value unset; these start at zero.
+	std::array<Eigen::Vector2f, kMouthLipPoints> upper = zeroLip(), lower = zeroLip();
 	float upperTeeth = 0.0f; // px below the upper lip that the upper teeth show
 	float lowerTeeth = 0.0f; // px above the lower lip that the lower teeth show
 	Eigen::Vector3f teeth = Eigen::Vector3f::Zero(); // B, G, R in 0..1

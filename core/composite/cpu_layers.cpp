@@ -109,7 +109,8 @@ void CpuLayers::draw(const FaceLayers &layers, const ImageView &frame) noexcept
 			out[2] = (moved[2] - src[3 * x + 2]) / 255.0f + rgb[0];
 			out[3] = 1.0f;
 			if (lining) {
-				const float w = l[0] * layers.mouthLining[tri[0]] + l[1] * layers.mouthLining[tri[1]] + l[2] * layers.mouthLining[tri[2]];
+				const float w = l[0] * layers.mouthLining[tri[0]] + l[1] * layers.mouthLining[tri[1]] +
+						l[2] * layers.mouthLining[tri[2]];
 				if (w > 0.0f)
 					mixMouthInterior(layers.mouth, w, r.x + x, r.y + y, src + 3 * x, out);
 			}

@@ -112,7 +112,8 @@ Status mouthLining(const fit::FaceModel &model, const std::vector<int> &loop, st
 	for (int i = 60; i <= 67; ++i) {
 		const int r = rings[static_cast<std::size_t>(model.landmarkVertices[i])];
 		if (r < 0)
-			return invalidArgument("face model: inner-lip landmark " + std::to_string(i) + " is not joined to the mouth opening");
+			return invalidArgument("face model: inner-lip landmark " + std::to_string(i) +
+					       " is not joined to the mouth opening");
 		lips = std::min(lips, r);
 	}
 	lining.assign(static_cast<std::size_t>(model.vertexCount), 0.0f);
@@ -257,7 +258,8 @@ void FaceLayerBuilder::setMouthInterior(const render::Camera &camera, const fit:
 	// The inner lips corner to corner, upper then lower (iBUG 60 61 62 63 64 and 60 67 66 65 64).
 	constexpr int upper[kMouthLipPoints] = { 60, 61, 62, 63, 64 }, lower[kMouthLipPoints] = { 60, 67, 66, 65, 64 };
 	const auto gap = [&](std::span<const Eigen::Vector3f> positions) {
-		return ((project(positions, 61) - project(positions, 67)).norm() + (project(positions, 62) - project(positions, 66)).norm() +
+		return ((project(positions, 61) - project(positions, 67)).norm() +
+			(project(positions, 62) - project(positions, 66)).norm() +
 			(project(positions, 63) - project(positions, 65)).norm()) /
 		       3.0f;
 	};
@@ -300,7 +302,8 @@ void FaceLayerBuilder::setMouthInterior(const render::Camera &camera, const fit:
 		skinGeneration_ = appearanceGeneration;
 		skinKnown_ = true;
 	}
-	const Eigen::Vector3f lit = skin_.cwiseProduct(render::shade(appearance.lighting, Eigen::Vector3f(0.0f, 0.0f, -1.0f))).cwiseMax(0.0f);
+	const Eigen::Vector3f lit =
+		skin_.cwiseProduct(render::shade(appearance.lighting, Eigen::Vector3f(0.0f, 0.0f, -1.0f))).cwiseMax(0.0f);
 	const float luma = 0.299f * lit.x() + 0.587f * lit.y() + 0.114f * lit.z();
 	// Teeth a little brighter than the skin and less saturated; the cavity a dark red of it.
 	const float teeth = std::clamp(1.15f * luma + 0.15f, 0.0f, 0.95f);

@@ -243,8 +243,9 @@ TEST(CompositeAcceptance, LipsStayOnTheUserAndOnlyTheFaceChanges)
 		for (std::size_t k = 0; k < tracked.size(); ++k)
 			geometricDiff += (mapped[k] - tracked[k]) / tracked.size();
 		const double geometricCorrelation = correlationOf(tracked, mapped);
-		std::printf("%s: inner-lip opening of v* minus the tracked one: mean %.2f %% of the IOD; correlation %.3f over %zu frames\n",
-			    expression, 100.0 * geometricDiff, geometricCorrelation, tracked.size());
+		std::printf(
+			"%s: inner-lip opening of v* minus the tracked one: mean %.2f %% of the IOD; correlation %.3f over %zu frames\n",
+			expression, 100.0 * geometricDiff, geometricCorrelation, tracked.size());
 		EXPECT_GE(changedFrames, kFrames / 2);
 		// The lips keep the speech: the opening follows the user's; the mouth corners are free.
 		// In the geometry every target holds it exactly, speech on top of the target's own opening.

@@ -113,7 +113,8 @@ const std::vector<NamedTerm> kVisibleTerms[kNumTargetExpressions] = {
 	/* sad       AU1+AU15 */ { { "browInnerUp_*", 1.0f }, { "mouthFrown_*", 1.0f } },
 	/* angry     AU4+AU9+AU10+AU15+AU25 */
 	{ { "browDown_*", 1.0f }, { "noseSneer_*", 0.7f }, { "mouthUpperUp_*", 0.7f }, { "mouthFrown_*", 0.6f }, { "jawOpen", 0.4f } },
-	/* surprised AU1+AU2+AU5+AU27 */ { { "browInnerUp_*", 1.0f }, { "browOuterUp_*", 1.0f }, { "eyeWide_*", 1.0f }, { "jawOpen", 0.7f } },
+	/* surprised AU1+AU2+AU5+AU27 */
+	{ { "browInnerUp_*", 1.0f }, { "browOuterUp_*", 1.0f }, { "eyeWide_*", 1.0f }, { "jawOpen", 0.7f } },
 	/* disgusted */ {},
 	/* fearful   */ {},
 };
@@ -455,7 +456,8 @@ ExpressionVector visibleTargetFloor(Expression t)
 		const std::string_view name = n.name;
 		const bool sided = name.ends_with("_*");
 		const std::string base(name.substr(0, sided ? name.size() - 2 : name.size()));
-		for (const std::string &full : sided ? std::vector<std::string> { base + "_L", base + "_R" } : std::vector<std::string> { base })
+		for (const std::string &full :
+		     sided ? std::vector<std::string> { base + "_L", base + "_R" } : std::vector<std::string> { base })
 			if (Result<int> index = findShape(ictShapeNames(), full))
 				floor(*index) = n.weight;
 	}

@@ -94,7 +94,8 @@ TEST(ExpressionMapper, RaisesATargetToItsFloor)
 	for (const nn::Tensor &t : plain.tensors())
 		ASSERT_TRUE(withFloor.add(t.name, t.dtype, t.shape, std::span<const std::byte>(t.data)));
 	ASSERT_TRUE(withFloor.add("angry.floor", nn::DType::F32, { 53 }, std::span<const float>(floor.data(), 53)));
-	auto floored = ExpressionMapper::load(std::move(nn::ModelFile::parse(withFloor.serialize(), "maps.mcm").value()), nn::referenceKernels());
+	auto floored =
+		ExpressionMapper::load(std::move(nn::ModelFile::parse(withFloor.serialize(), "maps.mcm").value()), nn::referenceKernels());
 	auto unfloored = ExpressionMapper::load(plain, nn::referenceKernels());
 	ASSERT_TRUE(floored) << floored.status().message();
 	ASSERT_TRUE(unfloored) << unfloored.status().message();
@@ -146,7 +147,8 @@ TEST(ExpressionMapper, RefusesABadBundle)
 	ExpressionVector floor = ExpressionVector::Zero();
 	floor(3) = 1.5f;
 	ASSERT_TRUE(badFloor.add("sad.floor", nn::DType::F32, { 53 }, std::span<const float>(floor.data(), 53)));
-	auto outside = ExpressionMapper::load(std::move(nn::ModelFile::parse(badFloor.serialize(), "maps.mcm").value()), nn::referenceKernels());
+	auto outside =
+		ExpressionMapper::load(std::move(nn::ModelFile::parse(badFloor.serialize(), "maps.mcm").value()), nn::referenceKernels());
 	ASSERT_FALSE(outside);
 	EXPECT_NE(outside.status().message().find("model 'maps.mcm': tensor 'sad.floor' holds a weight outside 0..1"), std::string::npos)
 		<< outside.status().message();

@@ -287,8 +287,8 @@ TEST(CpuCompositor, AnOpenedMouthShowsADarkCavityAndTeethNotStretchedLips)
 	ASSERT_GE(firstInside, 0);
 	const double cavity = cv::mean(grey, opening & (grey < 0.5 * skinGrey))[0];
 	const int cavityPixels = cv::countNonZero(opening & (grey < 0.5 * skinGrey));
-	std::printf("opened mouth: %d px inside; grey %.0f..%.0f (skin %.0f); %d px of cavity at %.0f; at the top of the middle %d\n", pixels,
-		    darkest, brightest, skinGrey, cavityPixels, cavity, grey.at<uchar>(firstInside, middle));
+	std::printf("opened mouth: %d px inside; grey %.0f..%.0f (skin %.0f); %d px of cavity at %.0f; at the top of the middle %d\n",
+		    pixels, darkest, brightest, skinGrey, cavityPixels, cavity, grey.at<uchar>(firstInside, middle));
 	EXPECT_GE(cavityPixels, pixels / 3) << "a dark cavity, not the skin stretched";
 	EXPECT_LT(darkest, 0.3 * skinGrey);
 	EXPECT_GT(grey.at<uchar>(firstInside, middle), skinGrey) << "an upper tooth under the upper lip";
