@@ -135,7 +135,8 @@ struct FaceLayers {
 	// Vertex indices of the hole loops, each in order around it: the inner lips first, then the
 	// eyes (empty when the mesh has no eye openings).
 	std::array<std::span<const int>, kMaxHoles> holes;
-	// One per model vertex: 1 on the mouth's lining (between the inner lips and holes[0]), 0 off it.
+	// One per model vertex: 1 on the mouth's lining (between the inner lips and holes[0]), fading to 0
+	// at the inner lips; 0 off it.
 	std::span<const float> mouthLining;
 	MouthInterior mouth;
 	render::Camera camera; // full-frame pinhole camera of the fit
