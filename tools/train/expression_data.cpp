@@ -378,6 +378,15 @@ Status checkSettings(const SynthSettings &s)
 }
 
 // The index of a shape by name; a missing or repeated name is an error that names it.
+// The shapes a term names: "_*" both sides, left first; else the name itself.
+std::vector<std::string> termShapes(std::string_view name)
+{
+	if (!name.ends_with("_*"))
+		return { std::string(name) };
+	const std::string base(name.substr(0, name.size() - 2));
+	return { base + "_L", base + "_R" };
+}
+
 Result<int> findShape(const std::array<std::string, kNumExpressions> &names, std::string_view name)
 {
 	int found = -1;
@@ -452,15 +461,10 @@ ExpressionVector visibleTargetFloor(Expression t)
 	const int e = static_cast<int>(t);
 	if (e < 0 || e >= kNumTargetExpressions)
 		return floor;
-	for (const NamedTerm &n : kVisibleTerms[e]) {
-		const std::string_view name = n.name;
-		const bool sided = name.ends_with("_*");
-		const std::string base(name.substr(0, sided ? name.size() - 2 : name.size()));
-		for (const std::string &full :
-		     sided ? std::vector<std::string> { base + "_L", base + "_R" } : std::vector<std::string> { base })
+	for (const NamedTerm &n : kVisibleTerms[e])
+		for (const std::string &full : termShapes(n.name))
 			if (Result<int> index = findShape(ictShapeNames(), full))
 				floor(*index) = n.weight;
-	}
 	return floor;
 }
 
@@ -475,18 +479,15 @@ Result<ExpressionSynth> ExpressionSynth::create(const std::array<std::string, kN
 	auto resolve = [&](const std::vector<NamedTerm> &named) {
 		std::vector<Term> terms;
 		for (const NamedTerm &n : named) {
-			const std::string_view name = n.name;
-			const bool sided = name.ends_with("_*");
-			const std::string base(name.substr(0, sided ? name.size() - 2 : name.size()));
-			for (int side = 0; side < (sided ? 2 : 1); ++side) {
-				const std::string full = sided ? base + (side == 0 ? "_L" : "_R") : base;
-				Result<int> index = findShape(shapeNames, full);
+			const std::vector<std::string> full = termShapes(n.name);
+			for (std::size_t side = 0; side < full.size(); ++side) {
+				Result<int> index = findShape(shapeNames, full[side]);
 				if (!index) {
 					if (failure.isOk())
 						failure = index.status();
 					continue;
 				}
-				const Side s = !sided ? Side::Centre : side == 0 ? Side::Left : Side::Right;
+				const Side s = full.size() == 1 ? Side::Centre : side == 0 ? Side::Left : Side::Right;
 				terms.push_back({ *index, n.weight, s });
 			}
 		}
