@@ -172,6 +172,8 @@ Status FaceFitter::configure(const FaceModel &model, const FitSettings &settings
 		hi_(j) = free ? 1.0f : 0.0f;
 	}
 
+	smileShapes_ = { model.expressionIndex("mouthSmile_L"), model.expressionIndex("mouthSmile_R") };
+
 	for (int k = 0; k < kFocalCandidates; ++k)
 		focalCandidates_[k] = static_cast<float>(width) * 0.4f * std::pow(7.5f, static_cast<float>(k) / (kFocalCandidates - 1));
 	reset();
@@ -224,6 +226,42 @@ void FaceFitter::sampleNeutral(const Landmarks &q) noexcept
 		}
 	// What the expression held of the person's own face is theirs now: start the tracked one at rest.
 	expression_.setZero();
+	if (settings_.keepHeldSmile)
+		keepSmile();
+}
+
+void FaceFitter::keepSmile() noexcept
+{
+	if (smileShapes_[0] < 0 || smileShapes_[1] < 0)
+		return;
+	// In the image plane (the offsets have no depth there): min Σ |o_l − Σ_j a_j·s_jl|² over the
+	// mouth's landmarks, 0 ≤ a_j ≤ 1.
+	Eigen::Matrix2f h = Eigen::Matrix2f::Zero();
+	Eigen::Vector2f g = Eigen::Vector2f::Zero();
+	for (int l = ibug::kMouthRight; l < kNumLandmarks; ++l) {
+		const Eigen::Vector2f o = (rotation_ * neutralOffset_[l]).head<2>();
+		Eigen::Matrix2f s;
+		for (int j = 0; j < 2; ++j)
+			s.col(j) = (rotation_ * points_[active_[l]].expression.col(smileShapes_[j])).head<2>();
+		h += s.transpose() * s;
+		g += s.transpose() * o;
+	}
+	if (!(h.determinant() > 1e-12f))
+		return;
+	Eigen::Vector2f a = h.ldlt().solve(g);
+	// Two unknowns: where one leaves the box, hold it at its bound and solve for the other.
+	for (int j = 0; j < 2; ++j) {
+		if (a(j) >= 0.0f && a(j) <= 1.0f)
+			continue;
+		const int o = 1 - j;
+		a(j) = std::clamp(a(j), 0.0f, 1.0f);
+		a(o) = std::clamp((g(o) - h(o, j) * a(j)) / h(o, o), 0.0f, 1.0f);
+	}
+	for (int l = 0; l < kNumLandmarks; ++l)
+		for (int j = 0; j < 2; ++j)
+			neutralOffset_[l] -= a(j) * points_[active_[l]].expression.col(smileShapes_[j]);
+	for (int j = 0; j < 2; ++j)
+		expression_(smileShapes_[j]) = a(j);
 }
 
 void FaceFitter::updateBases(bool ring) noexcept

@@ -61,6 +61,11 @@ struct FitSettings {
 	// otherwise taken for an expression: a neutral portrait fitted as cheekPuff 0.8–1.0. The user
 	// is taken to be at rest in the first second; 0 turns it off.
 	int neutralFrames = 15;
+	// A smile held through those frames stays the user's expression: its part of the offsets (least
+	// squares over the mouth's landmarks on mouthSmile_L/R, weights 0..1) is given back to the
+	// expression. Without it a user who smiles as the box starts keeps that smile under every target:
+	// the fit sees none, and the mapping has none to take out.
+	bool keepHeldSmile = true;
 
 	// For one still photo: the person is learnt from that frame alone and time is no object, so
 	// more rounds and weaker priors (the identity prior at the 1 px² landmark noise level).
@@ -193,6 +198,8 @@ private:
 	std::array<Eigen::Vector3f, kNumLandmarks> neutralOffset_ {};
 	std::array<std::array<Eigen::Vector3f, kMaxNeutralFrames>, kNumLandmarks> neutralSamples_ {};
 	int neutralSampleCount_ = 0;
+	std::array<int, 2> smileShapes_ { -1, -1 }; // mouthSmile_L, mouthSmile_R in the model, -1 if it has none
+	void keepSmile() noexcept; // the held smile's part of neutralOffset_ back to expression_
 
 	// Identity normal equations accumulated over the first frames.
 	Eigen::Matrix<float, kMaxIdentityModes, kMaxIdentityModes> identityH_;

@@ -41,19 +41,42 @@ Status TransformStage::configure(const PipelineSettings &settings)
 	return Status::ok();
 }
 
+bool TransformStage::mapFromUser(Expression target, const ExpressionVector &v, ExpressionVector &mapped, float &confidence) noexcept
+{
+	const bool ok = mapper_->map(settings_.source, target, v, mapped, confidence);
+	const auto [left, right] = settings_.smileShapes;
+	if (!ok || settings_.source != Expression::Neutral || target == Expression::Happy || left < 0 || right < 0 ||
+	    !mapper_->has(Expression::Happy))
+		return ok;
+	const float smile = 0.5f * (v(left) + v(right));
+	const float w = std::clamp((smile - settings_.smileFrom) / (settings_.smileFull - settings_.smileFrom), 0.0f, 1.0f);
+	if (w <= 0.0f)
+		return ok;
+	ExpressionVector relayed;
+	float relayedConfidence = 0.0f;
+	if (!mapper_->map(Expression::Happy, target, v, relayed, relayedConfidence))
+		return ok;
+	mapped += w * (relayed - mapped);
+	confidence += w * (relayedConfidence - confidence);
+	relayedFrame_ = true;
+	return ok;
+}
+
 void TransformStage::mapBlended(const ExpressionVector &v, ExpressionVector &mapped, float &confidence) noexcept
 {
-	const Expression source = settings_.source;
-	bool ok = mapper_->map(source, to_, v, mapped, confidence);
+	relayedFrame_ = false;
+	bool ok = mapFromUser(to_, v, mapped, confidence);
 	if (ramp_ < 1.0f) {
 		ExpressionVector before;
 		float beforeConfidence = 0.0f;
-		ok = mapper_->map(source, from_, v, before, beforeConfidence) && ok;
+		ok = mapFromUser(from_, v, before, beforeConfidence) && ok;
 		mapped = before + ramp_ * (mapped - before);
 		confidence = beforeConfidence + ramp_ * (confidence - beforeConfidence);
 	}
 	if (!ok)
 		unmapped_.fetch_add(1, std::memory_order_relaxed);
+	if (relayedFrame_)
+		relayed_.fetch_add(1, std::memory_order_relaxed);
 	// Intensity 0 keeps the user's own expression, 1 the full mapping.
 	mapped = v + intensity_ * (mapped - v);
 }
@@ -101,8 +124,9 @@ void TransformStage::process(FrameContext &ctx) noexcept
 int TransformStage::counters(StageCounter *out, int max) const noexcept
 {
 	const StageCounter all[] = { { "transformed", transformed_.load(std::memory_order_relaxed) },
-				     { "unmapped", unmapped_.load(std::memory_order_relaxed) } };
-	const int n = std::min(max, 2);
+				     { "unmapped", unmapped_.load(std::memory_order_relaxed) },
+				     { "relayed", relayed_.load(std::memory_order_relaxed) } };
+	const int n = std::min(max, 3);
 	std::copy(all, all + n, out);
 	return n;
 }

@@ -15,6 +15,12 @@ namespace moodcam::transform {
 struct TransformStageSettings {
 	TemporalSettings temporal;
 	Expression source = Expression::Neutral; // the user's own expression domain
+	// A user of the neutral domain who smiles is in happy's for as long as the smile lasts: from
+	// a smile of `smileFrom` (the mean of the two shapes) the mapping starts to relay through
+	// F_happy (the smile taken out), wholly so by `smileFull`. G, learnt from neutral faces, keeps
+	// a smile it is given, so a smiling user asking for sad stayed smiling. -1: no smile shapes.
+	std::array<int, 2> smileShapes { -1, -1 }; // mouthSmile_L, mouthSmile_R
+	float smileFrom = 0.15f, smileFull = 0.35f;
 	double transitionMs = 300.0; // a new target ramps in over this long
 	// The target selected at run time (the buttons), read once per frame; null: the configured one.
 	const std::atomic<Expression> *target = nullptr;
@@ -29,7 +35,8 @@ public:
 	Status configure(const PipelineSettings &settings) override;
 	// Needs ctx.fit; writes ctx.transform (valid once the window has filled, delayFrames late).
 	void process(FrameContext &ctx) noexcept override;
-	// "transformed": frames with a v*; "unmapped": frames whose target has no trained mapping.
+	// "transformed": frames with a v*; "unmapped": frames whose target has no trained mapping;
+	// "relayed": frames mapped (in part) from a smile, through happy.
 	int counters(StageCounter *out, int max) const noexcept override;
 
 private:
@@ -39,6 +46,8 @@ private:
 		float focalPx;
 	};
 	void mapBlended(const ExpressionVector &v, ExpressionVector &mapped, float &confidence) noexcept;
+	// source → target, relayed through happy by as much as v smiles (see smileShapes).
+	bool mapFromUser(Expression target, const ExpressionVector &v, ExpressionVector &mapped, float &confidence) noexcept;
 
 	std::unique_ptr<ExpressionMapper> mapper_;
 	LipBasis basis_;
@@ -49,7 +58,8 @@ private:
 	float ramp_ = 1.0f, rampStep_ = 1.0f, intensity_ = 1.0f;
 	std::array<Pose, kMaxWindowRadius + 1> poses_ {};
 	std::int64_t frames_ = 0; // since the window was last reset
-	std::atomic<std::int64_t> transformed_ { 0 }, unmapped_ { 0 };
+	bool relayedFrame_ = false; // this frame's mapping relayed a smile
+	std::atomic<std::int64_t> transformed_ { 0 }, unmapped_ { 0 }, relayed_ { 0 };
 };
 
 } // namespace moodcam::transform

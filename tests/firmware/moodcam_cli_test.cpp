@@ -278,7 +278,11 @@ TEST(MoodcamCli, DemoClipTracksTheFaceInEveryFrame)
 	EXPECT_NE(r.out.find("\"faces\":150,\"detector_runs\":1}"), std::string::npos) << r.out;
 	EXPECT_NE(r.out.find("\"fits\":150,\"calibrations\":1,\"appearances\":1}"), std::string::npos) << r.out;
 	// Every fitted frame is mapped to the configured target; v* comes one frame late (Eq. 6, k = 1).
-	EXPECT_NE(r.out.find("\"transformed\":149,\"unmapped\":0}"), std::string::npos) << r.out;
+	// The astronaut smiles throughout: mapped from happy (relayed), not from neutral.
+	const std::string mapped = "\"transformed\":149,\"unmapped\":0,\"relayed\":";
+	const std::size_t at = r.out.find(mapped);
+	ASSERT_NE(at, std::string::npos) << r.out;
+	EXPECT_GE(std::atoi(r.out.c_str() + at + mapped.size()), 100) << r.out;
 	// Composited from the frame the appearance is known on; never refused.
 	EXPECT_NE(r.out.find("\"composite\":"), std::string::npos) << r.out;
 	EXPECT_NE(r.out.find("\"late\":0,\"failed\":0}"), std::string::npos) << r.out;

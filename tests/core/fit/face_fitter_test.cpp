@@ -258,7 +258,7 @@ struct NeutralRun {
 	float smile = 0.0f;
 };
 
-NeutralRun runBiasedNeutral(const FaceModel &model, const FitSettings &fs)
+NeutralRun runBiasedNeutral(const FaceModel &model, const FitSettings &fs, int smileFrom = 60)
 {
 	synth::PerformanceSettings ps;
 	synth::FaceSynth synth(model, 5);
@@ -274,7 +274,7 @@ NeutralRun runBiasedNeutral(const FaceModel &model, const FitSettings &fs)
 	NeutralRun run;
 	for (int f = 0; f < 90; ++f) {
 		ExpressionVector v = ExpressionVector::Zero();
-		if (f >= 60)
+		if (f >= smileFrom)
 			v(smileL) = v(smileR) = 0.6f;
 		Landmarks q = synth.project(pose, v, ps);
 		const float iod = std::hypot(q[45].x - q[36].x, q[45].y - q[36].y);
@@ -317,6 +317,20 @@ TEST_F(FaceFitterTest, APersonsOwnShapeIsLearntAsTheirNeutral)
 	EXPECT_GT(without.largestAtRest, 0.3f); // the convention alone reads as an expression
 	EXPECT_LE(with.largestAtRest, 0.2f);
 	EXPECT_GE(with.smile, 0.4f); // what the face does afterwards is still seen
+}
+
+TEST_F(FaceFitterTest, ASmileHeldFromTheFirstFrameStaysTheUsersExpression)
+{
+	FitSettings absorbed;
+	absorbed.keepHeldSmile = false;
+	const NeutralRun lost = runBiasedNeutral(*model_, absorbed, 0);
+	const NeutralRun kept = runBiasedNeutral(*model_, FitSettings {}, 0);
+	std::printf("smile 0.6 held from the first frame, after calibration: fitted as %.2f taken into the neutral, %.2f kept\n",
+		    lost.smile, kept.smile);
+	EXPECT_LE(lost.smile, 0.15f); // the learnt neutral alone takes the smile for the person's face
+	// Part of it: the identity, learnt over the same frames, takes some of the smile as the face's
+	// shape (0.25 of 0.6 when this was written).
+	EXPECT_GE(kept.smile, 0.2f);
 }
 
 } // namespace

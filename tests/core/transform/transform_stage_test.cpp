@@ -69,7 +69,7 @@ TEST(TransformStage, HandsOnTheDelayedFramesPoseAndCountsFrames)
 	stage->process(d);
 	EXPECT_FALSE(d.transform.valid);
 	StageCounter counters[4];
-	ASSERT_EQ(stage->counters(counters, 4), 2);
+	ASSERT_EQ(stage->counters(counters, 4), 3);
 	EXPECT_STREQ(counters[0].name, "transformed");
 	EXPECT_EQ(counters[0].value, 2);
 	EXPECT_EQ(counters[1].value, 0);
@@ -137,6 +137,51 @@ TEST(TransformStage, AnUntrainedTargetIsCountedAndLeavesTheFace)
 	StageCounter counters[2];
 	stage->counters(counters, 2);
 	EXPECT_EQ(counters[1].value, 3);
+}
+
+// A neutral-domain user who smiles is mapped from happy: F_happy first, then the target's G, by as
+// much as the smile is past smileFrom (wholly from smileFull).
+TEST(TransformStage, ASmilingUserIsRelayedThroughHappy)
+{
+	auto mapper = ExpressionMapper::load(test::randomBundle({ Expression::Happy, Expression::Sad }), nn::bestKernels());
+	ASSERT_TRUE(mapper) << mapper.status().message();
+	ExpressionMapper reference = *mapper;
+	TransformStageSettings s;
+	s.temporal.lipWeight = 0.0f; // v* is the mapping itself
+	s.smileShapes = { 0, 1 };
+	TransformStage stage(std::make_unique<ExpressionMapper>(std::move(*mapper)), test::randomLipBasis(), s);
+	ASSERT_TRUE(stage.configure(settings(Expression::Sad)));
+	std::mt19937 rng(5);
+	const ExpressionVector base = test::randomExpression(rng);
+	const auto mappedFor = [&](float smile) {
+		ExpressionVector v = base;
+		v(0) = v(1) = smile;
+		FrameContext ctx;
+		for (int f = 0; f < 4; ++f) { // the window filled with the same frame
+			ctx = fitted(v, 0.0f);
+			stage.process(ctx);
+		}
+		EXPECT_TRUE(ctx.transform.valid);
+		ExpressionVector fromNeutral, fromHappy;
+		float c = 0.0f;
+		EXPECT_TRUE(reference.map(Expression::Neutral, Expression::Sad, v, fromNeutral, c));
+		EXPECT_TRUE(reference.map(Expression::Happy, Expression::Sad, v, fromHappy, c));
+		return std::array<float, 2> { (ctx.transform.expression - fromNeutral).cwiseAbs().maxCoeff(),
+					      (ctx.transform.expression - fromHappy).cwiseAbs().maxCoeff() };
+	};
+	const auto still = mappedFor(0.1f);
+	EXPECT_LT(still[0], 2e-3f); // no smile: from neutral
+	EXPECT_GT(still[1], 0.05f);
+	const auto smiling = mappedFor(0.5f);
+	EXPECT_LT(smiling[1], 2e-3f); // a full smile: from happy
+	EXPECT_GT(smiling[0], 0.05f);
+	const auto half = mappedFor(0.25f); // halfway: between the two
+	EXPECT_GT(half[0], 0.01f);
+	EXPECT_GT(half[1], 0.01f);
+	StageCounter counters[4];
+	ASSERT_EQ(stage.counters(counters, 4), 3);
+	EXPECT_STREQ(counters[2].name, "relayed");
+	EXPECT_EQ(counters[2].value, 8); // the smiling frames, the half smile's with them
 }
 
 TEST(TransformStage, RefusesBadSettings)
