@@ -12,6 +12,7 @@
 #include "firmware/stats_report.hpp"
 #include "firmware/trace_writer.hpp"
 #include "platform/api/clock.hpp"
+#include "platform/file/file_identity.hpp"
 
 #include <algorithm>
 #include <array>
@@ -38,13 +39,30 @@ void onStopSignal(int)
 		loop->requestStop();
 }
 
+// Every signal that means "the user is done" ends the run cleanly, so a video file gets its index.
+// SA_RESTART: a library's write cut by the signal goes on instead of failing with EINTR.
 void installStopHandlers()
 {
 	struct sigaction sa = {};
 	sa.sa_handler = onStopSignal;
+	sa.sa_flags = SA_RESTART;
 	sigemptyset(&sa.sa_mask);
-	sigaction(SIGINT, &sa, nullptr);
-	sigaction(SIGTERM, &sa, nullptr);
+	for (int sig : { SIGINT, SIGTERM, SIGQUIT, SIGUSR1 })
+		sigaction(sig, &sa, nullptr);
+	// A hang-up ends the run too, unless it was ignored for us (nohup).
+	struct sigaction hup = {};
+	if (sigaction(SIGHUP, nullptr, &hup) == 0 && hup.sa_handler != SIG_IGN)
+		sigaction(SIGHUP, &sa, nullptr);
+	// A reader that goes away (`moodcam --stats | head`) makes writes fail with EPIPE, not kill us.
+	signal(SIGPIPE, SIG_IGN);
+}
+
+// A stop asked for while starting: nothing has been written, every output is as it was.
+int stoppedInSetUp(const Config *cfg)
+{
+	if (!cfg || cfg->log.level >= LogLevel::Info)
+		std::fprintf(stderr, "moodcam: stopped by signal before the first frame; outputs untouched\n");
+	return kExitOk;
 }
 
 int fail(int code, const Status &status)
@@ -114,7 +132,8 @@ int runApp(const std::vector<std::string> &args)
 		return kExitOk;
 	}
 
-	// From here on SIGINT/SIGTERM mean "stop cleanly", also while the input and output open.
+	// From here on the stop signals mean "stop cleanly". Set-up looks at them between its steps,
+	// each of which is bounded.
 	installStopHandlers();
 	Result<Config> loaded = loadConfig(options);
 	if (!loaded)
@@ -122,6 +141,17 @@ int runApp(const std::vector<std::string> &args)
 	Config cfg = std::move(loaded.value());
 	if (Status s = applyOverrides(options, cfg); !s)
 		return fail(kExitUsage, s);
+	if (gStopSignal.load())
+		return stoppedInSetUp(&cfg);
+	// Before anything opens: an output that is the input would destroy it.
+	if (Status s = checkOutputIsNotInput(cfg.input.source, cfg.output.sink, "output"); !s)
+		return fail(kExitOutput, s);
+	if (options.trace) {
+		if (Status s = checkOutputIsNotInput(cfg.input.source, *options.trace, "trace"); !s)
+			return fail(kExitOutput, s);
+		if (Status s = checkOutputIsNotInput(cfg.output.sink, *options.trace, "trace"); !s)
+			return fail(kExitOutput, s);
+	}
 
 	SteadyClock clock;
 	// The log and the controls come first: a camera reports its losses into them.
@@ -184,14 +214,10 @@ int runApp(const std::vector<std::string> &args)
 	loopSettings.maxFrames = cfg.input.frames;
 	loopSettings.dropWhenBehind = in.live;
 	loopSettings.sideBySide = options.sideBySide;
-	// Before the sink opens: an input we cannot take must not truncate an existing output file.
+	// Everything that can refuse comes before the outputs open (they replace an existing file only
+	// when the run has made a new one, but a run that cannot start should not get that far).
 	if (Status s = loop.configure(loopSettings); !s)
 		return fail(kExitInput, s);
-
-	if (Status s = sink.value()->open({ options.sideBySide ? 2 * in.width : in.width, in.height, in.fps }); !s)
-		return fail(kExitOutput, s);
-	info(cfg, "output: " + sink.value()->description() + ", expression " + expressionName(cfg.effect.expression));
-
 	PipelineSettings settings;
 	settings.width = in.width;
 	settings.height = in.height;
@@ -200,17 +226,24 @@ int runApp(const std::vector<std::string> &args)
 	settings.intensity = static_cast<float>(cfg.effect.intensity);
 	if (Status s = pipeline.configure(settings); !s)
 		return fail(kExitUsage, s);
+	if (gStopSignal.load())
+		return stoppedInSetUp(&cfg);
+
+	TraceWriter trace;
+	if (options.trace) {
+		if (Status s = trace.open(*options.trace, shapeNames, pipeline.outputDelay() > 0, in.fps); !s)
+			return fail(kExitOutput, s);
+	}
+	if (Status s = sink.value()->open({ options.sideBySide ? 2 * in.width : in.width, in.height, in.fps }); !s)
+		return fail(kExitOutput, s);
+	info(cfg, "output: " + sink.value()->description() + ", expression " + expressionName(cfg.effect.expression));
 
 	// The service manager hears READY=1 once frames flow, and watchdog pings only while they do.
 	const std::unique_ptr<ServiceNotifier> notifier = makeNotifier();
 	ServiceMonitor monitor(*notifier, *healthLog, loop, controls, { static_cast<double>(cfg.log.healthIntervalS), 1.0 });
 	loop.addObserver(&monitor);
-	TraceWriter trace;
-	if (options.trace) {
-		if (Status s = trace.open(*options.trace, shapeNames, pipeline.outputDelay() > 0, in.fps); !s)
-			return fail(kExitOutput, s);
+	if (options.trace)
 		loop.addObserver(&trace);
-	}
 	// A box without buttons wired (no GPIO chip) is fine; a chip that is there but refuses is not.
 	auto buttons = ButtonControl::start(cfg.buttons, controls);
 	if (!buttons) {
@@ -230,8 +263,9 @@ int runApp(const std::vector<std::string> &args)
 	if (buttons)
 		buttons.value()->stop();
 	notifier->stopping();
-	const Status closed = sink.value()->close();
-	const Status traced = trace.close();
+	// A failed run keeps an output file that was there before as it was.
+	const Status closed = ran ? sink.value()->close() : sink.value()->closeAfterFailure();
+	const Status traced = ran ? trace.close() : trace.closeAfterFailure();
 	healthLog->event(ServiceEvent::Stopped, ran ? "done" : ran.message().c_str());
 
 	if (options.stats)

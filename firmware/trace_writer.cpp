@@ -1,6 +1,8 @@
 // The per-frame trace (see trace_writer.hpp for the columns).
 #include "firmware/trace_writer.hpp"
 
+#include <unistd.h>
+
 #include <cerrno>
 #include <cstring>
 
@@ -13,17 +15,23 @@ const char *detectionName(TrackState s) noexcept
 }
 } // namespace
 
-TraceWriter::~TraceWriter()
-{
-	if (file_)
-		std::fclose(file_);
-}
+TraceWriter::~TraceWriter() { (void)finish(false); }
 
 Status TraceWriter::open(const std::string &path, const std::array<std::string, fit::kNumExpressions> *shapeNames, bool delayed, double fps)
 {
-	file_ = std::fopen(path.c_str(), "w");
-	if (!file_)
+	// Written beside the path and put in its place when the run ends (output_file.hpp).
+	auto out = OutputFile::create("trace", path);
+	if (!out)
+		return out.status();
+	out_ = std::move(*out);
+	const int fd = ::dup(out_.fd());
+	file_ = fd >= 0 ? ::fdopen(fd, "w") : nullptr;
+	if (!file_) {
+		if (fd >= 0)
+			::close(fd);
+		out_.abandon();
 		return ioError("trace '" + path + "': cannot write (" + std::strerror(errno) + ")");
+	}
 	// A large buffer: a row is about 1 kB, and the pipeline thread writes it.
 	std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
 	path_ = path;
@@ -62,6 +70,7 @@ void TraceWriter::row(const Front &f, const transform::TransformResult *mapped, 
 		for (int j = 0; j < fit::kNumExpressions; ++j)
 			mapped ? std::fprintf(file_, ",%.4f", mapped->expression(j)) : std::fputs(",", file_);
 	std::fprintf(file_, ",%s,%s\n", composited ? "composited" : "original", outputReasonName(reason));
+	++rows_;
 }
 
 void TraceWriter::onFrame(const FrameContext &ctx, std::int64_t) noexcept
@@ -79,7 +88,7 @@ void TraceWriter::onFrame(const FrameContext &ctx, std::int64_t) noexcept
 	held_ = now;
 }
 
-Status TraceWriter::close()
+Status TraceWriter::finish(bool replace)
 {
 	if (!file_)
 		return Status::ok();
@@ -89,9 +98,15 @@ Status TraceWriter::close()
 	const bool bad = std::ferror(file_) != 0;
 	const int closed = std::fclose(file_);
 	file_ = nullptr;
-	if (bad || closed != 0)
+	if (bad || closed != 0) {
+		out_.abandon();
 		return ioError("trace '" + path_ + "': cannot write (disk full?)");
-	return Status::ok();
+	}
+	if (rows_ == 0 || (!replace && out_.targetExisted())) { // nothing new, or a failed run's part
+		out_.abandon();
+		return Status::ok();
+	}
+	return out_.commit();
 }
 
 } // namespace moodcam

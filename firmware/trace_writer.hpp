@@ -3,6 +3,7 @@
 
 #include "core/base/status.hpp"
 #include "firmware/frame_loop.hpp"
+#include "platform/file/output_file.hpp"
 
 #include <array>
 #include <cstdio>
@@ -26,8 +27,11 @@ public:
 	[[nodiscard]] Status open(const std::string &path, const std::array<std::string, fit::kNumExpressions> *shapeNames, bool delayed,
 				  double fps);
 	void onFrame(const FrameContext &ctx, std::int64_t nowNs) noexcept override;
-	// The last held-back frame goes out as captured: its row, then the file is closed.
-	Status close();
+	// The last held-back frame goes out as captured: its row, then the file is closed and put in
+	// place of the one at the path.
+	Status close() { return finish(true); }
+	// After a failed run: a trace that was at the path before stays as it was.
+	Status closeAfterFailure() { return finish(false); }
 
 private:
 	struct Front {
@@ -36,8 +40,10 @@ private:
 		FaceResult face;
 		fit::FitResult fit;
 	};
+	Status finish(bool replace);
 	void row(const Front &front, const transform::TransformResult *mapped, bool composited, OutputReason reason) noexcept;
 
+	OutputFile out_;
 	std::FILE *file_ = nullptr;
 	std::string path_;
 	bool shapes_ = false;
@@ -45,6 +51,7 @@ private:
 	double fps_ = 30.0;
 	Front held_;
 	bool failed_ = false;
+	std::int64_t rows_ = 0;
 };
 
 } // namespace moodcam

@@ -15,9 +15,11 @@ target_link_libraries(moodcam_platform_system PUBLIC moodcam_core)
 add_library(moodcam_platform_file STATIC
   file/file_names.cpp
   file/file_sinks.cpp
+  file/output_file.cpp
+  file/file_identity.cpp
   file/file_sources.cpp
 )
-target_link_libraries(moodcam_platform_file PUBLIC moodcam_core PRIVATE ${OpenCV_LIBS})
+target_link_libraries(moodcam_platform_file PUBLIC moodcam_core moodcam_platform_system PRIVATE ${OpenCV_LIBS})
 target_include_directories(moodcam_platform_file PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 add_library(moodcam_platform_vision STATIC

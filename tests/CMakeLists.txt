@@ -297,7 +297,7 @@ moodcam_test(platform_fake_test
   LABEL qemu)
 
 moodcam_test(platform_file_test
-  SOURCES platform/file/file_io_test.cpp
+  SOURCES platform/file/file_io_test.cpp platform/file/output_file_test.cpp
   LIBS moodcam_platform_file moodcam_test_support ${OpenCV_LIBS}
   LABEL qemu)
 target_include_directories(platform_file_test PRIVATE ${OpenCV_INCLUDE_DIRS})

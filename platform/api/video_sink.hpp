@@ -27,6 +27,9 @@ public:
 	virtual const char *lastError() const noexcept = 0;
 	// Flushes and finalises (a video file's index). Safe to call twice.
 	virtual Status close() = 0;
+	// The same after a run that failed: a file output keeps a file that was there before as it
+	// was, rather than replace it with the failed run's part (a new file keeps what was written).
+	virtual Status closeAfterFailure() { return close(); }
 	virtual std::string description() const = 0;
 };
 

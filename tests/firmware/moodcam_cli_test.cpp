@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <random>
 #include <thread>
 
@@ -176,13 +177,14 @@ TEST(MoodcamCli, UnwritableOutput)
 			   "unknown kind of output");
 }
 
-TEST(MoodcamCli, StopsCleanlyOnSigintAndSigterm)
+TEST(MoodcamCli, StopsCleanlyOnEveryStopSignal)
 {
 	// As fast as it goes (SIGTERM, SIGINT), and a still image paced like a live camera (SIGTERM).
 	// Under the emulator everything, exit included, runs several times slower: 3 s there.
 	const char *wrapper = std::getenv("MOODCAM_EXEC_WRAPPER");
 	const long limitMs = wrapper && *wrapper ? 3000 : 1000;
-	for (auto [sig, realtime] : { std::pair { SIGTERM, false }, std::pair { SIGINT, false }, std::pair { SIGTERM, true } }) {
+	for (auto [sig, realtime] : { std::pair { SIGTERM, false }, std::pair { SIGINT, false }, std::pair { SIGTERM, true },
+				      std::pair { SIGHUP, false }, std::pair { SIGQUIT, false }, std::pair { SIGUSR1, false } }) {
 		SCOPED_TRACE("signal " + std::to_string(sig) + (realtime ? ", realtime" : ""));
 		TempDir dir;
 		std::string config = kShippedConfig, input = "test-pattern";
@@ -215,6 +217,117 @@ TEST(MoodcamCli, StopsCleanlyOnSigintAndSigterm)
 		EXPECT_GT(written, 0);
 		EXPECT_EQ(static_cast<long>(cap.get(cv::CAP_PROP_FRAME_COUNT)), written);
 	}
+}
+
+// A run of a paced still image into dir/out.mp4 that goes on until stopped; waits until frames flow.
+struct LiveRun {
+	LiveRun(const TempDir &dir, const std::string &output, const std::string &name = "live")
+		: input(dir / (name + ".png")), config(writeFile(dir, name + ".toml", "[input]\nrealtime = true\n"))
+	{
+		EXPECT_TRUE(cv::imwrite(input, noiseImage(320, 240, 4)));
+		err = dir / (name + ".err");
+		child.emplace(std::vector<std::string> { binPath("moodcam"), "--config", config, "--input", input, "--size", "320x240",
+							 "--output", output, "--stats" },
+			      dir / (name + ".out"), err);
+		for (int i = 0; i < 1000 && readFile(err).find("moodcam: running") == std::string::npos; ++i)
+			std::this_thread::sleep_for(std::chrono::milliseconds(10));
+	}
+	std::string input, config, err;
+	std::optional<Child> child;
+};
+
+long framesOutOf(const std::string &stats)
+{
+	const auto at = stats.find("\"frames_out\":");
+	return at == std::string::npos ? -1 : std::stol(stats.substr(at + 13));
+}
+
+int framesIn(const std::string &video)
+{
+	cv::VideoCapture cap(video);
+	cv::Mat m;
+	int n = 0;
+	while (cap.isOpened() && cap.read(m))
+		++n;
+	return n;
+}
+
+TEST(MoodcamCli, SigpipeIsIgnored)
+{
+	TempDir dir;
+	LiveRun run(dir, dir / "out.mp4");
+	run.child->signal(SIGPIPE);
+	ProcessResult r;
+	EXPECT_FALSE(run.child->wait(std::chrono::milliseconds(300), r)) << "SIGPIPE ended the run: " << r.err;
+	run.child->signal(SIGTERM);
+	ASSERT_TRUE(run.child->wait(std::chrono::seconds(5), r));
+	EXPECT_EQ(r.exitCode, 0) << r.err;
+	EXPECT_EQ(framesIn(dir / "out.mp4"), framesOutOf(r.out));
+}
+
+TEST(MoodcamCli, AnOutputThatIsTheInputIsRefused)
+{
+	TempDir dir;
+	const std::string clip = dir / "a.mp4";
+	ASSERT_EQ(runMoodcam({ "--input", "test-pattern", "--size", "64x48", "--frames", "20", "--output", clip }).exitCode, 0);
+	std::filesystem::create_hard_link(clip, dir / "hard.mp4");
+	for (const std::string &out : { clip, dir / "hard.mp4" })
+		expectOneLineError(runMoodcam({ "--input", clip, "--output", out }), 4, "is the input");
+	expectOneLineError(runMoodcam({ "--input", clip, "--output", "null", "--trace", clip }), 4, "is the input");
+	EXPECT_EQ(framesIn(clip), 20);
+
+	std::filesystem::create_directory(dir / "in");
+	for (int i = 0; i < 3; ++i)
+		ASSERT_TRUE(cv::imwrite(dir / ("in/00" + std::to_string(i) + ".png"), noiseImage(32, 32, i)));
+	const std::string before = readFile(dir / "in/001.png");
+	expectOneLineError(runMoodcam({ "--input", dir / "in", "--output", dir / "in/%03d.png" }), 4, "into the input folder");
+	expectOneLineError(runMoodcam({ "--input", dir / "in/001.png", "--output", dir / "in/%03d.png" }), 4, "over the input");
+	EXPECT_EQ(readFile(dir / "in/001.png"), before);
+}
+
+TEST(MoodcamCli, AFailedOrStoppedRunKeepsTheExistingOutput)
+{
+	TempDir dir;
+	const std::string out = dir / "out.mp4";
+	ASSERT_EQ(runMoodcam({ "--input", "test-pattern", "--size", "64x48", "--frames", "30", "--output", out }).exitCode, 0);
+	const std::string before = readFile(out);
+	// A trace that cannot be written fails the run before a frame.
+	expectOneLineError(runMoodcam({ "--input", "test-pattern", "--size", "64x48", "--frames", "5", "--output", out, "--trace",
+					dir / "nodir/t.csv" }),
+			   4, "nodir");
+	EXPECT_EQ(readFile(out), before);
+	// Stopped as soon as it starts: either before the first frame (the old video stays) or after
+	// some (a whole new one). Never a stub.
+	for (int delayMs : { 0, 20, 100 }) {
+		SCOPED_TRACE("stopped after " + std::to_string(delayMs) + " ms");
+		Child child({ binPath("moodcam"), "--config", kShippedConfig, "--input", "test-pattern", "--size", "64x48", "--output", out,
+			      "--stats" },
+			    dir / "o.txt", dir / "e.txt");
+		std::this_thread::sleep_for(std::chrono::milliseconds(delayMs));
+		child.signal(SIGTERM);
+		ProcessResult r;
+		ASSERT_TRUE(child.wait(std::chrono::seconds(5), r));
+		const long written = framesOutOf(r.out);
+		if (written > 0)
+			EXPECT_EQ(framesIn(out), written) << r.err;
+		else
+			EXPECT_EQ(readFile(out), before) << r.err;
+	}
+}
+
+TEST(MoodcamCli, ASecondInstanceOnTheSameOutputIsRefused)
+{
+	TempDir dir;
+	LiveRun first(dir, dir / "out.mp4");
+	expectOneLineError(runMoodcam({ "--input", "test-pattern", "--frames", "5", "--output", dir / "out.mp4" }), 4,
+			   "in use by another moodcam");
+	first.child->signal(SIGTERM);
+	ProcessResult r;
+	ASSERT_TRUE(first.child->wait(std::chrono::seconds(5), r));
+	EXPECT_EQ(r.exitCode, 0) << r.err;
+	const long written = framesOutOf(r.out);
+	EXPECT_GT(written, 0);
+	EXPECT_EQ(framesIn(dir / "out.mp4"), written) << "every frame the first instance wrote decodes";
 }
 
 TEST(MoodcamCli, FlagsOverrideTheConfigFile)
