@@ -13,6 +13,7 @@
 #include "firmware/trace_writer.hpp"
 #include "platform/api/clock.hpp"
 #include "platform/file/file_identity.hpp"
+#include "platform/file/image_header.hpp"
 
 #include <algorithm>
 #include <array>
@@ -132,6 +133,9 @@ int runApp(const std::vector<std::string> &args)
 		return kExitOk;
 	}
 
+	// The decoders' own limit, for a format whose header we do not read (image_header.hpp): refused
+	// before the pixels are allocated.
+	setenv("OPENCV_IO_MAX_IMAGE_PIXELS", std::to_string(kMaxImageSide * kMaxImageSide).c_str(), 0);
 	// From here on the stop signals mean "stop cleanly". Set-up looks at them between its steps,
 	// each of which is bounded.
 	installStopHandlers();

@@ -1,11 +1,16 @@
 // Config loading: toml++ parses, a small checker walks the known keys and rejects everything else.
 #include "firmware/config.hpp"
+#include "platform/file/output_file.hpp"
+#include "platform/system/errno_text.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <toml++/toml.h>
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
@@ -415,17 +420,42 @@ Result<Config> loadConfigText(const std::string &text, const std::string &name)
 
 Result<Config> loadConfigFile(const std::string &path)
 {
-	std::error_code ec;
-	if (!std::filesystem::exists(path, ec))
-		return notFound("config '" + path + "': no such file");
-	if (std::filesystem::is_directory(path, ec))
+	// Only a regular file of a bounded size: a device (/dev/zero) or a pipe would be read without
+	// end. O_NONBLOCK: opening a FIFO must not wait for a writer.
+	const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);
+	if (fd < 0)
+		return errno == ENOENT ? notFound("config '" + path + "': no such file")
+				       : ioError("config '" + path + "': cannot open for reading: " + describeFileError(errno));
+	struct Closer {
+		int fd;
+		~Closer() { ::close(fd); }
+	} closer { fd };
+	struct stat st {};
+	if (::fstat(fd, &st) != 0)
+		return ioError("config '" + path + "': " + describeFileError(errno));
+	if (S_ISDIR(st.st_mode))
 		return invalidArgument("config '" + path + "': is a folder, expected a TOML file");
-	std::ifstream in(path, std::ios::binary);
-	if (!in)
-		return ioError("config '" + path + "': cannot open for reading");
-	std::ostringstream text;
-	text << in.rdbuf();
-	return loadConfigText(text.str(), path);
+	if (!S_ISREG(st.st_mode))
+		return invalidArgument("config '" + path + "': not a regular file (a device, pipe or socket), expected a TOML file");
+	if (st.st_size > kMaxConfigBytes)
+		return invalidArgument("config '" + path + "': " + std::to_string(st.st_size) + " bytes, larger than the " +
+				       std::to_string(kMaxConfigBytes / 1024) + " KiB a config may have");
+	// The file may grow while it is read: never past the limit.
+	std::string text(static_cast<std::size_t>(kMaxConfigBytes) + 1, '\0');
+	std::size_t got = 0;
+	while (got < text.size()) {
+		const ssize_t n = retryOnEintr([&] { return ::read(fd, text.data() + got, text.size() - got); });
+		if (n < 0)
+			return ioError("config '" + path + "': cannot read: " + describeFileError(errno));
+		if (n == 0)
+			break;
+		got += static_cast<std::size_t>(n);
+	}
+	if (got > static_cast<std::size_t>(kMaxConfigBytes))
+		return invalidArgument("config '" + path + "': larger than the " + std::to_string(kMaxConfigBytes / 1024) +
+				       " KiB a config may have");
+	text.resize(got);
+	return loadConfigText(text, path);
 }
 
 Status checkFrameSize(const std::string &what, int width, int height)

@@ -102,6 +102,8 @@ bool operator==(const Config &a, const Config &b);
 
 // Reads a TOML file over the defaults. Unknown keys, wrong types and out-of-range values are
 // errors that name the file, the key, the value and the reason.
+// A regular file of at most kMaxConfigBytes.
+inline constexpr long kMaxConfigBytes = 1 << 20;
 Result<Config> loadConfigFile(const std::string &path);
 // The same from TOML text; name stands in for the file name in messages.
 Result<Config> loadConfigText(const std::string &text, const std::string &name);

@@ -17,6 +17,7 @@ add_library(moodcam_platform_file STATIC
   file/file_sinks.cpp
   file/output_file.cpp
   file/file_identity.cpp
+  file/image_header.cpp
   file/file_sources.cpp
 )
 target_link_libraries(moodcam_platform_file PUBLIC moodcam_core moodcam_platform_system PRIVATE ${OpenCV_LIBS})

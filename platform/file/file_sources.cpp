@@ -3,6 +3,7 @@
 
 #include "core/base/color_convert.hpp"
 #include "platform/file/file_names.hpp"
+#include "platform/file/image_header.hpp"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -217,9 +218,21 @@ private:
 	bool countIsStored_ = false;
 };
 
+// Whether the header declares more than the pipeline takes; the words go into error.
+bool tooLarge(const char *path, ErrorText &error) noexcept
+{
+	int w = 0, h = 0;
+	if (!imageSizeFromHeader(path, w, h) || (w <= kMaxImageSide && h <= kMaxImageSide))
+		return false;
+	error.set("input '%s': image is %dx%d, larger than %dx%d; scale it down first", path, w, h, kMaxImageSide, kMaxImageSide);
+	return true;
+}
+
 Status decodeImage(const std::string &path, cv::Mat &out)
 {
 	MOODCAM_TRY(checkReadableFile("input", path));
+	if (ErrorText error; tooLarge(path.c_str(), error))
+		return invalidArgument(error.c_str());
 	out = readImage(path);
 	if (out.empty())
 		return invalidArgument("input '" + path + "': cannot decode as an image (truncated, corrupt or unknown format)");
@@ -293,6 +306,8 @@ public:
 		if (next_ >= static_cast<std::size_t>(info_.frameCount))
 			return ReadResult::End;
 		const std::string &file = files_[next_++];
+		if (tooLarge(file.c_str(), error_))
+			return ReadResult::Error;
 		image_ = readImage(file);
 		if (image_.empty()) {
 			error_.set("input '%s': cannot decode as an image (truncated, corrupt or unknown format)", file.c_str());

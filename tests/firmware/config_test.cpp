@@ -4,7 +4,9 @@
 #include "tests/support/temp_dir.hpp"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
+#include <filesystem>
 #include <fstream>
 
 using namespace moodcam;
@@ -145,6 +147,37 @@ TEST(Config, MissingFileAndFolder)
 	Result<Config> b = loadConfigFile(dir.path());
 	ASSERT_FALSE(b.isOk());
 	EXPECT_NE(b.status().message().find("is a folder"), std::string::npos);
+}
+
+TEST(Config, OnlyBoundedRegularFilesAreRead)
+{
+	for (const char *device : { "/dev/zero", "/dev/urandom" }) {
+		Result<Config> r = loadConfigFile(device);
+		ASSERT_FALSE(r.isOk());
+		EXPECT_NE(r.status().message().find("not a regular file"), std::string::npos) << r.status().message();
+	}
+	moodcam::test::TempDir dir;
+	const std::string fifo = dir / "fifo.toml";
+	ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+	Result<Config> f = loadConfigFile(fifo); // no writer: must not wait for one
+	ASSERT_FALSE(f.isOk());
+	EXPECT_NE(f.status().message().find("not a regular file"), std::string::npos) << f.status().message();
+	const std::string big = dir / "big.toml";
+	{
+		std::ofstream out(big);
+		const std::string comment = "# " + std::string(1000, 'x') + "\n";
+		for (long written = 0; written <= kMaxConfigBytes; written += static_cast<long>(comment.size()))
+			out << comment;
+	}
+	Result<Config> b = loadConfigFile(big);
+	ASSERT_FALSE(b.isOk());
+	EXPECT_NE(b.status().message().find("larger than the 1024 KiB"), std::string::npos) << b.status().message();
+	// Just under the limit is read.
+	std::filesystem::resize_file(big, static_cast<std::uintmax_t>(kMaxConfigBytes) - 2000);
+	std::ofstream(big, std::ios::app) << "\n[effect]\nexpression = \"sad\"\n";
+	Result<Config> ok = loadConfigFile(big);
+	ASSERT_TRUE(ok.isOk()) << ok.status().message();
+	EXPECT_EQ(ok.value().effect.expression, Expression::Sad);
 }
 
 TEST(Config, CommandLineChecks)

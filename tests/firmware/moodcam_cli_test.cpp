@@ -131,6 +131,8 @@ TEST(MoodcamCli, BadConfigIsOneLineAndExitCodeTwo)
 	expectOneLineError(runMoodcam({ "--config", writeFile(dir, "c.toml", "[effect]\nintensity = 7\n") }), 2,
 			   "effect.intensity = 7: out of range");
 	expectOneLineError(runMoodcam({ "--config", dir / "missing.toml" }), 2, "missing.toml': no such file");
+	expectOneLineError(runMoodcam({ "--config", "/dev/zero" }), 2, "not a regular file");
+	expectOneLineError(runMoodcam({ "--config", "/dev/urandom" }), 2, "not a regular file");
 	expectOneLineError(runMoodcam({ "--config", writeFile(dir, "d.toml", "[input\n") }), 2, "line 1");
 	expectOneLineError(runMoodcam({ "--expression", "smug" }), 2, "--expression 'smug': unknown expression");
 	expectOneLineError(runMoodcam({ "--frames", "many" }), 2, "--frames 'many'");

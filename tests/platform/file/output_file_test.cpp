@@ -1,7 +1,10 @@
 // Outputs never lose what was there: a failed run keeps the old file, a second writer is refused,
 // nothing planted in the folder is written through, and an output that is the input is refused.
+// Inputs are bounded: an image declaring more than the pipeline takes is refused from its header.
 #include "platform/file/file_identity.hpp"
 #include "platform/file/file_sinks.hpp"
+#include "platform/file/file_sources.hpp"
+#include "platform/file/image_header.hpp"
 #include "platform/file/output_file.hpp"
 
 #include "tests/support/cv_images.hpp"
@@ -273,4 +276,77 @@ TEST(FileIdentity, AnOutputThatIsTheInputIsRefused)
 	EXPECT_TRUE(checkOutputIsNotInput(dir / "in/001.png", dir / "in/frame_%06d.png", "output"));
 	// The trace over the input is refused the same way.
 	EXPECT_NE(checkOutputIsNotInput(clip, clip, "trace").message().find("trace"), std::string::npos);
+}
+
+namespace {
+
+// A small image file whose header is rewritten to declare width × height.
+std::string bomb(const TempDir &dir, const std::string &name, int width, int height)
+{
+	const std::string path = dir / name;
+	EXPECT_TRUE(cv::imwrite(path, cv::Mat(16, 16, CV_8UC3, cv::Scalar(1, 2, 3))));
+	std::string bytes = bytesOf(path);
+	const auto be32 = [&](std::size_t at, std::uint32_t v) {
+		for (int i = 0; i < 4; ++i)
+			bytes[at + i] = static_cast<char>(v >> (24 - 8 * i));
+	};
+	const auto le32 = [&](std::size_t at, std::uint32_t v) {
+		for (int i = 0; i < 4; ++i)
+			bytes[at + i] = static_cast<char>(v >> (8 * i));
+	};
+	if (name.ends_with(".png")) {
+		be32(16, static_cast<std::uint32_t>(width));
+		be32(20, static_cast<std::uint32_t>(height));
+	} else if (name.ends_with(".bmp")) {
+		le32(18, static_cast<std::uint32_t>(width));
+		le32(22, static_cast<std::uint32_t>(height));
+	} else if (name.ends_with(".jpg")) {
+		const std::size_t sof = bytes.find("\xFF\xC0");
+		EXPECT_NE(sof, std::string::npos);
+		bytes[sof + 5] = static_cast<char>(height >> 8), bytes[sof + 6] = static_cast<char>(height);
+		bytes[sof + 7] = static_cast<char>(width >> 8), bytes[sof + 8] = static_cast<char>(width);
+	}
+	std::ofstream(path, std::ios::binary) << bytes;
+	return path;
+}
+
+} // namespace
+
+TEST(ImageHeader, GivesTheSizeOfEveryFormatItReads)
+{
+	TempDir dir;
+	for (const char *ext : { ".png", ".jpg", ".bmp", ".ppm", ".pgm", ".webp" }) {
+		const std::string path = dir / (std::string("a") + ext);
+		const cv::Mat image(37, 53, std::string(ext) == ".pgm" ? CV_8UC1 : CV_8UC3, cv::Scalar::all(90));
+		ASSERT_TRUE(cv::imwrite(path, image)) << ext;
+		int w = 0, h = 0;
+		ASSERT_TRUE(imageSizeFromHeader(path.c_str(), w, h)) << ext;
+		EXPECT_EQ(w, 53) << ext;
+		EXPECT_EQ(h, 37) << ext;
+	}
+	std::ofstream(dir / "text.png") << "not an image";
+	int w = 0, h = 0;
+	EXPECT_FALSE(imageSizeFromHeader((dir / "text.png").c_str(), w, h));
+	EXPECT_FALSE(imageSizeFromHeader((dir / "missing.png").c_str(), w, h));
+}
+
+TEST(ImageHeader, AnImageDeclaringMoreThanThePipelineTakesIsRefusedBeforeDecoding)
+{
+	TempDir dir;
+	for (const char *name : { "bomb.png", "bomb.bmp", "bomb.jpg" }) {
+		const std::string path = bomb(dir, name, 30000, 30000);
+		auto still = makeStillImageSource(path, {});
+		const Status s = still->open();
+		EXPECT_NE(s.message().find("30000x30000, larger than 4096x4096"), std::string::npos) << name << ": " << s.message();
+	}
+	// In a folder: the first image at open, a later one when it is read.
+	fs::create_directory(dir / "folder");
+	ASSERT_TRUE(cv::imwrite(dir / "folder/000.png", cv::Mat(16, 16, CV_8UC3, cv::Scalar(1, 2, 3))));
+	fs::rename(bomb(dir, "bomb2.png", 16, 30000), dir / "folder/001.png");
+	auto folder = makeImageFolderSource(dir / "folder", {});
+	ASSERT_TRUE(folder->open());
+	OwnedImage frame(PixelFormat::Bgr888, 16, 16);
+	EXPECT_EQ(folder->read(frame.view()), ReadResult::Frame);
+	EXPECT_EQ(folder->read(frame.view()), ReadResult::Error);
+	EXPECT_NE(std::string(folder->lastError()).find("16x30000, larger than"), std::string::npos) << folder->lastError();
 }
