@@ -185,7 +185,11 @@ int runApp(const std::vector<std::string> &args)
 			shapeNames = &model.expressionNames;
 			if (Status s = pipeline.addStage(std::move(fit.value())); !s)
 				return fail(kExitUsage, s);
-			if (auto transform = makeTransformStage(cfg.models, cfg.effect, model, &controls.target); transform) {
+			std::vector<std::string> mapWarnings;
+			auto transform = makeTransformStage(cfg.models, cfg.effect, model, &controls.target, &mapWarnings);
+			for (const std::string &w : mapWarnings)
+				warn(w);
+			if (transform) {
 				if (Status s = pipeline.addStage(std::move(transform.value())); !s)
 					return fail(kExitUsage, s);
 				std::string why;

@@ -36,7 +36,7 @@ Result<std::unique_ptr<fit::FitStage>> makeFitStage(const ModelsConfig &models)
 }
 
 Result<std::unique_ptr<Stage>> makeTransformStage(const ModelsConfig &models, const EffectConfig &effect, const fit::FaceModel &model,
-						  const std::atomic<Expression> *target)
+						  const std::atomic<Expression> *target, std::vector<std::string> *warnings)
 {
 	auto file = nn::ModelFile::readFile(models.expressionMaps);
 	if (!file)
@@ -44,6 +44,11 @@ Result<std::unique_ptr<Stage>> makeTransformStage(const ModelsConfig &models, co
 	auto mapper = transform::ExpressionMapper::load(*file, nn::bestKernels());
 	if (!mapper)
 		return mapper.status().withContext("expression transform off");
+	if (warnings)
+		for (Expression t : mapper->incomplete())
+			warnings->push_back("expression maps '" + models.expressionMaps + "': '" + expressionName(t) +
+					    "' has no generator ('" + transform::pairTensorName(t, "g") + "'); " + expressionName(t) +
+					    " is not mapped");
 	transform::TransformStageSettings s;
 	s.temporal.followSource = transform::eyeMovementShapes(model);
 	s.smileShapes = { model.expressionIndex("mouthSmile_L"), model.expressionIndex("mouthSmile_R") };

@@ -8,6 +8,8 @@
 
 #include <atomic>
 #include <memory>
+#include <string>
+#include <vector>
 
 namespace moodcam {
 
@@ -16,9 +18,9 @@ Result<std::unique_ptr<Stage>> makeFaceStage(const ModelsConfig &models);
 // The "fit" stage (3D face model fitted to the landmarks), or an error naming the file and problem.
 Result<std::unique_ptr<fit::FitStage>> makeFitStage(const ModelsConfig &models);
 // The "transform" stage (expression mapping, Eq. 6) for the fit's face model; `target` is the
-// selection the buttons change, read per frame.
+// selection the buttons change, read per frame; `warnings` gets what the bundle holds only a part of.
 Result<std::unique_ptr<Stage>> makeTransformStage(const ModelsConfig &models, const EffectConfig &effect, const fit::FaceModel &model,
-						  const std::atomic<Expression> *target);
+						  const std::atomic<Expression> *target, std::vector<std::string> *warnings = nullptr);
 
 // The "composite" stage: the transformed face blended into its frame by `compositor`, with the
 // effect's cross-fade and the fail-safe (skipAfterMs > 0: a frame later than that goes out unchanged).

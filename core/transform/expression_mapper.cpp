@@ -20,8 +20,14 @@ Result<ExpressionMapper> ExpressionMapper::load(const nn::ModelFile &file, const
 	int loaded = 0;
 	for (int t = 1; t < kNumTargetExpressions; ++t) {
 		const auto target = static_cast<Expression>(t);
-		if (!file.find(pairTensorName(target, "g.l0.weight")))
+		if (!file.find(pairTensorName(target, "g.l0.weight"))) {
+			for (const char *part : { "f.l0.weight", "dx.l0.weight", "dy.l0.weight", "mean_x", "mean_y", "floor" })
+				if (file.find(pairTensorName(target, part))) {
+					mapper.incomplete_.push_back(target); // the rest of a pair, without its generator
+					break;
+				}
 			continue;
+		}
 		auto g = nn::MlpS8::load(file, pairTensorName(target, "g"), n, n, kernels);
 		if (!g)
 			return g.status();
@@ -68,6 +74,15 @@ Result<ExpressionMapper> ExpressionMapper::load(const nn::ModelFile &file, const
 	if (loaded == 0)
 		return invalidArgument("model '" + file.source() + "' holds no expression mapping (no '<target>.g' networks)");
 	return mapper;
+}
+
+std::string ExpressionMapper::targetList() const
+{
+	std::string list = expressionName(Expression::Neutral);
+	for (int t = 1; t < kNumTargetExpressions; ++t)
+		if (pairs_[t])
+			list += std::string(", ") + expressionName(static_cast<Expression>(t));
+	return list;
 }
 
 bool ExpressionMapper::has(Expression target) const noexcept

@@ -20,6 +20,8 @@
 
 #include <array>
 #include <optional>
+#include <string>
+#include <vector>
 
 namespace moodcam::transform {
 
@@ -50,6 +52,10 @@ public:
 	bool mapLinear(Expression source, Expression target, const ExpressionVector &v, ExpressionVector &out) const noexcept;
 
 	const ExpressionVector &meanOf(Expression domain) const noexcept;
+	// The targets it maps, for messages: "neutral, happy, sad".
+	std::string targetList() const;
+	// Targets the bundle holds a part of a pair for, but not the generator: not mapped.
+	const std::vector<Expression> &incomplete() const noexcept { return incomplete_; }
 
 private:
 	struct Pair {
@@ -59,6 +65,7 @@ private:
 	};
 	std::array<std::optional<Pair>, kNumTargetExpressions> pairs_;
 	ExpressionVector neutralMean_ = ExpressionVector::Zero();
+	std::vector<Expression> incomplete_;
 };
 
 } // namespace moodcam::transform

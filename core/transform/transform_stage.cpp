@@ -22,6 +22,10 @@ Status TransformStage::configure(const PipelineSettings &settings)
 	if (!mapper_->has(settings_.source))
 		return invalidArgument(std::string("transform source expression '") + expressionName(settings_.source) +
 				       "' has no trained mapping");
+	// A target chosen at start that the maps do not hold would leave every frame unmapped.
+	if (!mapper_->has(settings.target))
+		return invalidArgument(std::string("expression '") + expressionName(settings.target) +
+				       "': the expression maps have no mapping for it; they map " + mapper_->targetList());
 	intensity_ = settings.intensity;
 	const double rampFrames = settings_.transitionMs * settings.fps / 1000.0;
 	rampStep_ = rampFrames > 1.0 ? static_cast<float>(1.0 / rampFrames) : 1.0f;

@@ -298,6 +298,13 @@ TEST(MoodcamCli, AFailedOrStoppedRunKeepsTheExistingOutput)
 					dir / "nodir/t.csv" }),
 			   4, "nodir");
 	EXPECT_EQ(readFile(out), before);
+	// A target the maps do not hold is refused at start, with those they hold.
+	if (std::filesystem::exists(MOODCAM_MODEL_DIR "/expression_maps.mcm")) {
+		const ProcessResult r = runMoodcam({ "--input", "test-pattern", "--size", "64x48", "--frames", "5", "--output", out,
+						     "--model-dir", MOODCAM_MODEL_DIR, "--expression", "fearful" });
+		expectOneLineError(r, 2, "expression 'fearful': the expression maps have no mapping for it; they map neutral, happy");
+		EXPECT_EQ(readFile(out), before);
+	}
 	// Stopped as soon as it starts: either before the first frame (the old video stays) or after
 	// some (a whole new one). Never a stub.
 	for (int delayMs : { 0, 20, 100 }) {

@@ -121,6 +121,21 @@ TEST(ExpressionMapper, RaisesATargetToItsFloor)
 	}
 }
 
+TEST(ExpressionMapper, NamesItsTargetsAndThoseWithoutAGenerator)
+{
+	auto whole = ExpressionMapper::load(test::randomBundle({ Expression::Happy, Expression::Sad }), nn::bestKernels());
+	ASSERT_TRUE(whole) << whole.status().message();
+	EXPECT_EQ(whole->targetList(), "neutral, happy, sad");
+	EXPECT_TRUE(whole->incomplete().empty());
+	auto partial = ExpressionMapper::load(test::randomBundle({ Expression::Happy, Expression::Sad }, nullptr, 1, "sad.g.l0.weight"),
+					      nn::bestKernels());
+	ASSERT_TRUE(partial) << partial.status().message();
+	EXPECT_EQ(partial->targetList(), "neutral, happy");
+	ASSERT_EQ(partial->incomplete().size(), 1u);
+	EXPECT_EQ(partial->incomplete()[0], Expression::Sad);
+	EXPECT_FALSE(partial->has(Expression::Sad));
+}
+
 TEST(ExpressionMapper, RefusesABadBundle)
 {
 	nn::ModelFile other;

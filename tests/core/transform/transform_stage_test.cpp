@@ -121,10 +121,23 @@ TEST(TransformStage, ANewTargetRampsInOverTheTransition)
 	EXPECT_LT(distance[3] - distance[2], 0.5f * distance.back());
 }
 
+TEST(TransformStage, RefusesAnUntrainedTargetAtConfigure)
+{
+	auto stage = makeStage();
+	const Status s = stage->configure(settings(Expression::Fearful));
+	EXPECT_FALSE(s);
+	EXPECT_NE(s.message().find("expression 'fearful'"), std::string::npos) << s.message();
+	EXPECT_NE(s.message().find("neutral, happy, sad"), std::string::npos) << s.message();
+}
+
+// Chosen at run time (a button map may name one): the face is left as it is, and counted.
 TEST(TransformStage, AnUntrainedTargetIsCountedAndLeavesTheFace)
 {
-	auto stage = makeStage(nullptr, 0.0f);
-	ASSERT_TRUE(stage->configure(settings(Expression::Surprised)));
+	std::atomic<Expression> target { Expression::Surprised };
+	auto stage = makeStage(&target, 0.0f);
+	PipelineSettings p = settings(Expression::Happy);
+	p.fps = 1.0; // the change of target takes effect at once (a transition shorter than a frame)
+	ASSERT_TRUE(stage->configure(p));
 	std::mt19937 rng(4);
 	const ExpressionVector v = test::randomExpression(rng);
 	for (int i = 0; i < 3; ++i) {
