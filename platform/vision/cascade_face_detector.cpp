@@ -5,7 +5,10 @@
 #include <opencv2/objdetect.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <vector>
 
 namespace moodcam {
@@ -21,20 +24,86 @@ struct CascadeFaceDetector::Impl {
 CascadeFaceDetector::CascadeFaceDetector() : impl_(std::make_unique<Impl>()) {}
 CascadeFaceDetector::~CascadeFaceDetector() = default;
 
+namespace {
+
+constexpr std::uintmax_t kMaxCascadeBytes = 4u << 20; // OpenCV's own cascades are 50 KB to 1 MB
+constexpr int kMaxCascadeDepth = 32; // theirs nest 7 deep
+
+// How deep the XML elements nest, at the deepest; OpenCV's parsers recurse once per level, and
+// 20,000 levels overflow the stack before they can say no.
+int xmlDepth(const std::string &text)
+{
+	int depth = 0, deepest = 0;
+	for (std::size_t i = text.find('<'); i != std::string::npos; i = text.find('<', i + 1)) {
+		const auto skipTo = [&](const char *end) {
+			const std::size_t e = text.find(end, i);
+			return e == std::string::npos ? text.size() : e;
+		};
+		if (text.compare(i, 4, "<!--") == 0)
+			i = skipTo("-->");
+		else if (text.compare(i, 9, "<![CDATA[") == 0)
+			i = skipTo("]]>");
+		else if (text.compare(i, 2, "<?") == 0 || text.compare(i, 2, "<!") == 0)
+			i = skipTo(">");
+		else if (text.compare(i, 2, "</") == 0)
+			--depth;
+		else {
+			const std::size_t close = skipTo(">");
+			if (close < text.size() && close > i && text[close - 1] != '/')
+				deepest = std::max(deepest, ++depth);
+			i = close;
+		}
+		if (i >= text.size())
+			break;
+	}
+	return deepest;
+}
+
+} // namespace
+
 Result<std::unique_ptr<CascadeFaceDetector>> CascadeFaceDetector::open(const std::string &path, const CascadeSettings &settings)
 {
+	// Checked before OpenCV parses it, and then parsed from the bytes checked.
 	std::error_code ec;
 	if (!std::filesystem::is_regular_file(path, ec))
 		return notFound("face detector '" + path + "': no such file");
+	const std::uintmax_t size = std::filesystem::file_size(path, ec);
+	if (ec || size > kMaxCascadeBytes)
+		return invalidArgument("face detector '" + path + "': " + std::to_string(size) + " bytes, larger than the " +
+				       std::to_string(kMaxCascadeBytes >> 20) + " MiB a cascade may have");
+	std::string text;
+	{
+		std::ifstream in(path, std::ios::binary);
+		std::ostringstream s;
+		s << in.rdbuf();
+		text = s.str();
+		if (!in && !in.eof())
+			return ioError("face detector '" + path + "': cannot read");
+	}
+	std::size_t start = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
+	while (start < text.size() && std::isspace(static_cast<unsigned char>(text[start])))
+		++start;
+	if (text.compare(start, 5, "<?xml") != 0)
+		return invalidArgument("face detector '" + path + "': not an XML cascade file (YAML and JSON are not taken)");
+	if (const int depth = xmlDepth(text); depth > kMaxCascadeDepth)
+		return invalidArgument("face detector '" + path + "': XML nested " + std::to_string(depth) +
+				       " levels deep, more than a cascade has (" + std::to_string(kMaxCascadeDepth) + ")");
 	std::unique_ptr<CascadeFaceDetector> d(new CascadeFaceDetector());
 	bool loaded = false;
 	try {
-		loaded = d->impl_->cascade.load(path);
+		cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
+		loaded = fs.isOpened() && d->impl_->cascade.read(fs.getFirstTopLevelNode());
 	} catch (const cv::Exception &e) {
 		return invalidArgument("face detector '" + path + "': not an OpenCV cascade file (" + e.err + ")");
 	}
 	if (!loaded || d->impl_->cascade.empty())
 		return invalidArgument("face detector '" + path + "': not an OpenCV cascade file");
+	// A HAAR (or HOG) cascade finds faces too, thirty times slower than the frame allows.
+	constexpr int kLbp = 1; // OpenCV's FeatureEvaluator::LBP (HAAR 0, HOG 2), not in its public headers
+	if (d->impl_->cascade.getFeatureType() != kLbp)
+		return invalidArgument("face detector '" + path +
+				       "': not an LBP cascade (HAAR and HOG run about 30x slower); use an "
+				       "LBP cascade or the CNN detector (detector.mcm)");
 	if (!(settings.minFaceFraction > 0.0f && settings.minFaceFraction <= 1.0f) || settings.scaleFactor <= 1.0 ||
 	    settings.minNeighbors < 0)
 		return invalidArgument("face detector settings are out of range");

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include <filesystem>
 #include <fstream>
 
 namespace moodcam {
@@ -29,6 +30,43 @@ TEST(CascadeFaceDetector, RefusesMissingAndBogusFiles)
 	std::ofstream(garbage) << "\x01\x02 not xml at all";
 	EXPECT_FALSE(CascadeFaceDetector::open(garbage));
 	EXPECT_FALSE(CascadeFaceDetector::open(test::kDetectorPath, CascadeSettings { 0.0f, 0.4f, 1.2, 3 }));
+}
+
+TEST(CascadeFaceDetector, RefusesDeepNestingOtherFormatsAndSlowCascades)
+{
+	test::TempDir dir;
+	std::string deep = "<?xml version=\"1.0\"?><opencv_storage>";
+	for (int i = 0; i < 20000; ++i)
+		deep += "<a>";
+	for (int i = 0; i < 20000; ++i)
+		deep += "</a>";
+	deep += "</opencv_storage>\n";
+	std::ofstream(dir.path() + "/deep.xml") << deep;
+	auto d = CascadeFaceDetector::open(dir.path() + "/deep.xml");
+	ASSERT_FALSE(d);
+	EXPECT_NE(d.status().message().find("nested 20001 levels deep"), std::string::npos) << d.status().message();
+	// OpenCV would read these as YAML and JSON, whatever the name says.
+	std::ofstream(dir.path() + "/yaml.xml") << "%YAML:1.0\n---\ncascade:\n  stageType: BOOST\n";
+	std::ofstream(dir.path() + "/json.xml") << std::string(20000, '[') << std::string(20000, ']');
+	for (const char *name : { "/yaml.xml", "/json.xml" }) {
+		auto other = CascadeFaceDetector::open(dir.path() + name);
+		ASSERT_FALSE(other);
+		EXPECT_NE(other.status().message().find("not an XML cascade"), std::string::npos) << other.status().message();
+	}
+	{
+		std::ofstream big(dir.path() + "/big.xml");
+		big << "<?xml version=\"1.0\"?>" << std::string(5 << 20, ' ');
+	}
+	auto big = CascadeFaceDetector::open(dir.path() + "/big.xml");
+	ASSERT_FALSE(big);
+	EXPECT_NE(big.status().message().find("larger than"), std::string::npos) << big.status().message();
+	const char *haar = "/usr/share/opencv4/haarcascades/haarcascade_frontalface_default.xml";
+	if (std::filesystem::exists(haar)) {
+		auto h = CascadeFaceDetector::open(haar);
+		ASSERT_FALSE(h);
+		EXPECT_NE(h.status().message().find("not an LBP cascade"), std::string::npos) << h.status().message();
+	}
+	EXPECT_TRUE(CascadeFaceDetector::open(test::kDetectorPath)) << "the LBP cascade still loads";
 }
 
 class CascadeOnAstronaut : public ::testing::Test
