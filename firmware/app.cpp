@@ -2,6 +2,7 @@
 // the frame loop keeps the output going for live inputs and stops cleanly for files.
 #include "firmware/app.hpp"
 
+#include "core/base/error_text.hpp"
 #include "firmware/button_control.hpp"
 #include "firmware/config.hpp"
 #include "firmware/face_models.hpp"
@@ -14,6 +15,7 @@
 #include "platform/api/clock.hpp"
 #include "platform/file/file_identity.hpp"
 #include "platform/file/image_header.hpp"
+#include "platform/system/stderr_filter.hpp"
 
 #include <algorithm>
 #include <array>
@@ -68,16 +70,16 @@ int stoppedInSetUp(const Config *cfg)
 
 int fail(int code, const Status &status)
 {
-	std::fprintf(stderr, "moodcam: error: %s\n", status.message().c_str());
+	std::fprintf(stderr, "moodcam: error: %s\n", oneLine(status.message()).c_str());
 	return code;
 }
 
-void warn(const std::string &text) { std::fprintf(stderr, "moodcam: warning: %s\n", text.c_str()); }
+void warn(const std::string &text) { std::fprintf(stderr, "moodcam: warning: %s\n", oneLine(text).c_str()); }
 
 void info(const Config &cfg, const std::string &text)
 {
 	if (cfg.log.level >= LogLevel::Info)
-		std::fprintf(stderr, "moodcam: %s\n", text.c_str());
+		std::fprintf(stderr, "moodcam: %s\n", oneLine(text).c_str());
 }
 
 Result<Config> loadConfig(const Options &options)
@@ -118,7 +120,7 @@ Status applyOverrides(const Options &o, Config &cfg)
 
 } // namespace
 
-int runApp(const std::vector<std::string> &args)
+int runApp(const std::vector<std::string> &args, StderrFilter *filter)
 {
 	Result<Options> parsed = parseOptions(args);
 	if (!parsed)
@@ -145,6 +147,8 @@ int runApp(const std::vector<std::string> &args)
 	Config cfg = std::move(loaded.value());
 	if (Status s = applyOverrides(options, cfg); !s)
 		return fail(kExitUsage, s);
+	if (filter)
+		filter->showLibraryLines(cfg.log.level >= LogLevel::Debug);
 	if (gStopSignal.load())
 		return stoppedInSetUp(&cfg);
 	// Before anything opens: an output that is the input would destroy it.

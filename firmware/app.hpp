@@ -15,7 +15,10 @@ enum ExitCode : int {
 	kExitOutput = 4, // the output could not be opened or finalised
 };
 
-// Runs the firmware with argv (without argv[0]); returns the exit code.
-int runApp(const std::vector<std::string> &args);
+class StderrFilter;
+
+// Runs the firmware with argv (without argv[0]); returns the exit code. filter (may be null):
+// the libraries' lines on stderr are shown once the config asks for the debug log.
+int runApp(const std::vector<std::string> &args, StderrFilter *filter = nullptr);
 
 } // namespace moodcam

@@ -1,5 +1,7 @@
 // Config loading: toml++ parses, a small checker walks the known keys and rejects everything else.
 #include "firmware/config.hpp"
+
+#include "core/base/error_text.hpp"
 #include "platform/file/output_file.hpp"
 #include "platform/system/errno_text.hpp"
 
@@ -91,7 +93,7 @@ std::string render(const toml::node &n)
 {
 	std::ostringstream s;
 	if (auto v = n.as_string())
-		s << '"' << v->get() << '"';
+		s << '"' << oneLine(v->get(), 60) << '"';
 	else if (auto i = n.as_integer())
 		s << i->get();
 	else if (auto f = n.as_floating_point())
@@ -303,7 +305,7 @@ void readButtonMap(Checker &c, ButtonsConfig &buttons)
 				if (!v)
 					return c.fail(at + ".action: expected a string, got " + typeName(value) + " " + render(value));
 				if (!validButtonAction(v->get()))
-					return c.fail(at + ".action = \"" + v->get() +
+					return c.fail(at + ".action = \"" + oneLine(v->get(), 60) +
 						      "\": unknown action, must be next, passthrough or one of " + expressionNameList());
 				b.action = v->get();
 			} else {
@@ -471,7 +473,7 @@ Status checkFrameSize(const std::string &what, int width, int height)
 Status setExpression(const std::string &what, const std::string &value, Config &config)
 {
 	if (!parseExpression(value.c_str(), config.effect.expression))
-		return invalidArgument(what + " '" + value + "': unknown expression, must be one of " + expressionNameList());
+		return invalidArgument(what + " '" + oneLine(value, 60) + "': unknown expression, must be one of " + expressionNameList());
 	return Status::ok();
 }
 

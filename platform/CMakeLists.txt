@@ -5,12 +5,14 @@ add_library(moodcam_platform_fake STATIC
 )
 target_link_libraries(moodcam_platform_fake PUBLIC moodcam_core)
 
+find_package(Threads REQUIRED)
 add_library(moodcam_platform_system STATIC
   system/errno_text.cpp
   system/health_text.cpp
+  system/stderr_filter.cpp
   system/steady_clock.cpp
 )
-target_link_libraries(moodcam_platform_system PUBLIC moodcam_core)
+target_link_libraries(moodcam_platform_system PUBLIC moodcam_core Threads::Threads)
 
 add_library(moodcam_platform_file STATIC
   file/file_names.cpp

@@ -7,6 +7,7 @@
 
 #include <fcntl.h>
 #include <sys/stat.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <opencv2/core.hpp>
@@ -95,7 +96,11 @@ public:
 			opened = false;
 		}
 		if (!opened) {
+			const std::string folder = fs::path(file_.tempPath()).parent_path().string();
 			file_.abandon();
+			struct statvfs fsStat {};
+			if (::statvfs(folder.c_str(), &fsStat) == 0 && fsStat.f_bavail * fsStat.f_frsize < (1u << 20))
+				return ioError("output '" + path_ + "': no space left on the device");
 			return ioError("output '" + path_ + "': cannot open a '" + fourcc_ +
 				       "' video writer (unknown container or codec?)");
 		}
@@ -241,8 +246,10 @@ public:
 		const fs::path folder = fs::path(pattern_).parent_path();
 		std::error_code ec;
 		if (createFolder_ && !fs::exists(folder, ec) &&
-		    fs::is_directory(folder.parent_path().empty() ? "." : folder.parent_path(), ec))
-			fs::create_directory(folder, ec);
+		    fs::is_directory(folder.parent_path().empty() ? "." : folder.parent_path(), ec) && !fs::create_directory(folder, ec) &&
+		    ec)
+			return ioError("output '" + pattern_ + "': cannot make the folder '" + folder.string() +
+				       "': " + describeFileError(ec.value()));
 		MOODCAM_TRY(checkWritableFolder("output", pattern_, folder));
 		// The longest name a frame can have: the widest number an int formats to.
 		char longest[kMaxPath];

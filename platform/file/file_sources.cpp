@@ -4,6 +4,10 @@
 #include "core/base/color_convert.hpp"
 #include "platform/file/file_names.hpp"
 #include "platform/file/image_header.hpp"
+#include "platform/file/output_file.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -36,9 +40,10 @@ Status checkReadableFile(const std::string &what, const std::string &path)
 		return invalidArgument(what + " '" + path + "': is a folder, expected a file");
 	if (fs::file_size(path, ec) == 0)
 		return invalidArgument(what + " '" + path + "': file is empty");
-	std::ifstream probe(path, std::ios::binary);
-	if (!probe)
-		return ioError(what + " '" + path + "': cannot open for reading: " + std::strerror(errno));
+	const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+	if (fd < 0)
+		return ioError(what + " '" + path + "': cannot open for reading: " + describeFileError(errno));
+	::close(fd);
 	return Status::ok();
 }
 
@@ -310,7 +315,12 @@ public:
 			return ReadResult::Error;
 		image_ = readImage(file);
 		if (image_.empty()) {
-			error_.set("input '%s': cannot decode as an image (truncated, corrupt or unknown format)", file.c_str());
+			if (::access(file.c_str(), R_OK) != 0) { // the cause, not the decoder's failure
+				const char *words = fileErrorWords(errno);
+				error_.set("input '%s': cannot open for reading: %s", file.c_str(), words ? words : "read error");
+			} else {
+				error_.set("input '%s': cannot decode as an image (truncated, corrupt or unknown format)", file.c_str());
+			}
 			return ReadResult::Error;
 		}
 		if (options_.width == 0 && (image_.cols != nativeW_ || image_.rows != nativeH_)) {

@@ -52,15 +52,17 @@ std::vector<std::string> lines(const std::string &text)
 }
 
 // A failure is one "moodcam: error:" line on stderr (the last one), a given exit code, and no
-// signal. (Decoders may print their own complaint first, e.g. "libpng error: Read Error".)
+// signal. The decoders' own complaints ("libpng error: Read Error") are not shown: every line is ours.
 void expectOneLineError(const ProcessResult &r, int exitCode, const std::string &needle)
 {
 	EXPECT_EQ(r.signal, 0) << "crashed with signal " << r.signal;
 	EXPECT_EQ(r.exitCode, exitCode) << r.err;
 	const auto errLines = lines(r.err);
 	int errors = 0;
-	for (const auto &l : errLines)
+	for (const auto &l : errLines) {
 		errors += l.rfind("moodcam: error:", 0) == 0;
+		EXPECT_EQ(l.rfind("moodcam", 0), 0u) << "a line not of ours on stderr: " << l;
+	}
 	EXPECT_EQ(errors, 1) << r.err;
 	ASSERT_FALSE(errLines.empty());
 	EXPECT_EQ(errLines.back().rfind("moodcam: error: ", 0), 0u) << r.err;
