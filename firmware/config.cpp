@@ -207,7 +207,7 @@ public:
 		if (!status_.isOk())
 			return;
 		if (!parse(s, out))
-			fail(path(key) + " = \"" + s + "\": unknown value, must be one of " + allowed);
+			fail(path(key) + " = \"" + oneLine(s, 60) + "\": unknown value, must be one of " + allowed);
 	}
 
 	// The raw node, for arrays the caller walks itself.
@@ -352,7 +352,7 @@ Result<Config> check(const toml::table &root, const std::string &name)
 	c.text("sink", cfg.output.sink);
 	c.text("codec", cfg.output.codec);
 	if (c.status().isOk() && cfg.output.codec.size() != 4)
-		c.fail("output.codec = \"" + cfg.output.codec + "\": must be a four-character code such as \"mp4v\"");
+		c.fail("output.codec = \"" + oneLine(cfg.output.codec, 60) + "\": must be a four-character code such as \"mp4v\"");
 	std::string v4l2Format = pixelFormatName(cfg.output.v4l2Format);
 	c.text("v4l2_format", v4l2Format);
 	if (c.status().isOk()) {
@@ -360,7 +360,7 @@ Result<Config> check(const toml::table &root, const std::string &name)
 		if (parsePixelFormat(v4l2Format.c_str(), f) && (f == PixelFormat::Yuyv || f == PixelFormat::Nv12))
 			cfg.output.v4l2Format = f;
 		else
-			c.fail("output.v4l2_format = \"" + v4l2Format + "\": must be \"yuyv\" or \"nv12\"");
+			c.fail("output.v4l2_format = \"" + oneLine(v4l2Format, 60) + "\": must be \"yuyv\" or \"nv12\"");
 	}
 
 	c.section("effect");

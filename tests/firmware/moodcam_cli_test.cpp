@@ -134,6 +134,11 @@ TEST(MoodcamCli, BadConfigIsOneLineAndExitCodeTwo)
 			   "effect.intensity = 7: out of range");
 	expectOneLineError(runMoodcam({ "--config", dir / "missing.toml" }), 2, "missing.toml': no such file");
 	expectOneLineError(runMoodcam({ "--config", "/dev/zero" }), 2, "not a regular file");
+	// A long value is cut in the message, which says how long it was.
+	const ProcessResult longValue =
+		runMoodcam({ "--config", writeFile(dir, "e.toml", "[effect]\nexpression = \"" + std::string(100000, 'x') + "\"\n") });
+	expectOneLineError(longValue, 2, "(100000 bytes)");
+	EXPECT_LT(longValue.err.size(), 500u) << longValue.err.size();
 	expectOneLineError(runMoodcam({ "--config", "/dev/urandom" }), 2, "not a regular file");
 	expectOneLineError(runMoodcam({ "--config", writeFile(dir, "d.toml", "[input\n") }), 2, "line 1");
 	expectOneLineError(runMoodcam({ "--expression", "smug" }), 2, "--expression 'smug': unknown expression");
