@@ -77,7 +77,7 @@ void ServiceMonitor::sendHealth(std::int64_t nowNs) noexcept
 	r.stageCount = static_cast<int>(p.stageCount() < kMaxHealthStages ? p.stageCount() : kMaxHealthStages);
 	for (int i = 0; i < r.stageCount; ++i) {
 		r.stageNames[i] = p.stageName(static_cast<std::size_t>(i));
-		r.stageMs[i] = p.stageTimes(static_cast<std::size_t>(i)).summarize(scratch_).medianMs;
+		r.stageMs[i] = p.stageTimes(static_cast<std::size_t>(i)).summarizeWindow(scratch_).medianMs;
 	}
 	log_.record(r);
 	++healthRecords_;

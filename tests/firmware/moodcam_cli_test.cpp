@@ -517,9 +517,15 @@ TEST(MoodcamCli, HealthRecordsGoToStderrAndMoodcamHealthJudgesThem)
 	const std::string config = dir / "h.toml";
 	std::ofstream(config) << "[input]\nsource = \"test-pattern\"\nwidth = 160\nheight = 120\nframes = 75\nrealtime = true\n"
 				 "[log]\nhealth_interval_s = 1\n";
-	const ProcessResult r = runProcess({ binPath("moodcam"), "--config", config, "--output", "null" });
+	const ProcessResult r = runProcess({ binPath("moodcam"), "--config", config, "--output", "null", "--stats" });
 	ASSERT_EQ(r.exitCode, 0) << r.err;
 	EXPECT_NE(r.err.find("moodcam: event ts="), std::string::npos) << r.err;
+	// --stats covers the whole run: no record saw a latency past its max.
+	const auto statsMax = r.out.find("\"latency\":{");
+	ASSERT_NE(statsMax, std::string::npos) << r.out;
+	const double maxMs = std::stod(r.out.substr(r.out.find("\"max_ms\":", statsMax) + 9));
+	for (auto at = r.err.find("max_latency_ms="); at != std::string::npos; at = r.err.find("max_latency_ms=", at + 1))
+		EXPECT_LE(std::stod(r.err.substr(at + 15)), maxMs + 0.01) << r.err << r.out;
 	EXPECT_NE(r.err.find(" event=started detail=\"test pattern 160x120 live\""), std::string::npos) << r.err;
 	EXPECT_NE(r.err.find(" event=ready "), std::string::npos) << r.err;
 	EXPECT_NE(r.err.find(" event=stopped detail=\"done\""), std::string::npos) << r.err;
