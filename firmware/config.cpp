@@ -54,7 +54,7 @@ bool operator==(const Config &a, const Config &b)
 	const auto &ai = a.input, &bi = b.input;
 	const auto &ab = a.budgets, &bb = b.budgets;
 	return ai.source == bi.source && ai.width == bi.width && ai.height == bi.height && ai.fps == bi.fps && ai.frames == bi.frames &&
-	       ai.realtime == bi.realtime && a.output.sink == b.output.sink && a.output.codec == b.output.codec &&
+	       ai.realtime == bi.realtime && ai.fit == bi.fit && a.output.sink == b.output.sink && a.output.codec == b.output.codec &&
 	       a.output.v4l2Format == b.output.v4l2Format && a.effect.expression == b.effect.expression &&
 	       a.effect.intensity == b.effect.intensity && a.effect.transitionMs == b.effect.transitionMs &&
 	       a.effect.compositor == b.effect.compositor && a.buttons.chip == b.buttons.chip &&
@@ -343,6 +343,9 @@ Result<Config> check(const toml::table &root, const std::string &name)
 	c.number("fps", cfg.input.fps, 1.0, 240.0);
 	c.integer("frames", cfg.input.frames, 0, 1'000'000'000);
 	c.boolean("realtime", cfg.input.realtime);
+	c.choice(
+		"fit", cfg.input.fit, [](const std::string &s, FrameFit &f) { return parseFrameFit(s.c_str(), f); },
+		"crop, letterbox, stretch");
 	if (c.status().isOk()) {
 		if (Status s = checkFrameSize("input.width x input.height", cfg.input.width, cfg.input.height); !s.isOk())
 			c.fail(s.message());

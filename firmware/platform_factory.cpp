@@ -83,6 +83,7 @@ Result<std::unique_ptr<CameraSource>> makeSource(const InputConfig &input, Clock
 	options.height = input.height;
 	options.frames = input.frames;
 	options.fps = input.fps;
+	options.fit = input.fit;
 	std::error_code ec;
 	if (fs::is_directory(src, ec))
 		source = makeImageFolderSource(src, options);

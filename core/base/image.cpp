@@ -3,8 +3,32 @@
 
 #include <cctype>
 #include <cstring>
+#include <initializer_list>
 
 namespace moodcam {
+
+const char *frameFitName(FrameFit fit) noexcept
+{
+	switch (fit) {
+	case FrameFit::Crop:
+		return "crop";
+	case FrameFit::Letterbox:
+		return "letterbox";
+	case FrameFit::Stretch:
+		return "stretch";
+	}
+	return "?";
+}
+
+bool parseFrameFit(const char *name, FrameFit &out) noexcept
+{
+	for (FrameFit f : { FrameFit::Crop, FrameFit::Letterbox, FrameFit::Stretch })
+		if (std::strcmp(name, frameFitName(f)) == 0) {
+			out = f;
+			return true;
+		}
+	return false;
+}
 
 const char *pixelFormatName(PixelFormat format) noexcept
 {

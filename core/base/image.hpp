@@ -6,6 +6,13 @@
 
 namespace moodcam {
 
+// How a frame of another shape is brought to the pipeline's: cropped to fill it (the default: a
+// face keeps its proportions and the frame is full), letterboxed (all of it, black bars), or
+// stretched (all of it, distorted).
+enum class FrameFit : std::uint8_t { Crop, Letterbox, Stretch };
+const char *frameFitName(FrameFit fit) noexcept;
+bool parseFrameFit(const char *name, FrameFit &out) noexcept;
+
 enum class PixelFormat : std::uint8_t {
 	Rgb888, // packed R, G, B bytes
 	Bgr888, // packed B, G, R bytes (OpenCV's order)

@@ -70,10 +70,12 @@ ImageView viewOf(cv::Mat &m)
 	return v;
 }
 
-// Shared tail of every file source: bring a decoded frame to dst's size and format.
+// Shared tail of every file source: bring a decoded frame to dst's size (as `mode` says) and format.
 class FrameFitter
 {
 public:
+	explicit FrameFitter(FrameFit mode) : mode_(mode) {}
+
 	bool fit(cv::Mat &decoded, const ImageView &dst, ErrorText &error, const std::string &name) noexcept
 	{
 		if (decoded.depth() != CV_8U || (decoded.channels() != 1 && decoded.channels() != 3 && decoded.channels() != 4)) {
@@ -88,7 +90,7 @@ public:
 				src = &bgr_;
 			}
 			if (src->cols != dst.width || src->rows != dst.height) {
-				cv::resize(*src, resized_, cv::Size(dst.width, dst.height), 0, 0, cv::INTER_AREA);
+				scale(*src, dst.width, dst.height);
 				src = &resized_;
 			}
 			if (!convertImage(viewOf(*src), dst)) {
@@ -104,6 +106,37 @@ public:
 	}
 
 private:
+	// src to w × h into resized_, keeping its proportions unless told to stretch.
+	void scale(const cv::Mat &src, int w, int h)
+	{
+		// Which of the two is wider, compared without rounding: src.cols / src.rows against w / h.
+		const std::int64_t across = std::int64_t { src.cols } * h, down = std::int64_t { src.rows } * w;
+		if (mode_ == FrameFit::Stretch || across == down) {
+			cv::resize(src, resized_, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+			return;
+		}
+		if (mode_ == FrameFit::Crop) { // the middle of src with the frame's proportions, scaled to fill it
+			cv::Rect roi(0, 0, src.cols, src.rows);
+			if (across > down)
+				roi.width = static_cast<int>(down / h), roi.x = (src.cols - roi.width) / 2;
+			else
+				roi.height = static_cast<int>(across / w), roi.y = (src.rows - roi.height) / 2;
+			cv::resize(src(roi), resized_, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+			return;
+		}
+		// Letterbox: all of src, scaled to fit, centred on black.
+		cv::Size inner(w, h);
+		if (across > down)
+			inner.height = std::max(1, static_cast<int>(std::int64_t { src.rows } * w / src.cols));
+		else
+			inner.width = std::max(1, static_cast<int>(std::int64_t { src.cols } * h / src.rows));
+		resized_.create(h, w, CV_8UC3);
+		resized_.setTo(cv::Scalar::all(0));
+		cv::Mat into = resized_(cv::Rect((w - inner.width) / 2, (h - inner.height) / 2, inner.width, inner.height));
+		cv::resize(src, into, inner, 0, 0, cv::INTER_AREA);
+	}
+
+	FrameFit mode_;
 	cv::Mat bgr_, resized_;
 };
 
@@ -139,7 +172,7 @@ std::string sizeText(int w, int h) { return std::to_string(w) + "x" + std::to_st
 class FileSource : public CameraSource
 {
 public:
-	FileSource(std::string path, FileSourceOptions options) : path_(std::move(path)), options_(options) {}
+	FileSource(std::string path, FileSourceOptions options) : path_(std::move(path)), options_(options), fitter_(options.fit) {}
 	const SourceInfo &info() const noexcept override { return info_; }
 	const char *lastError() const noexcept override { return error_.c_str(); }
 

@@ -14,6 +14,7 @@ struct FileSourceOptions {
 	int height = 0;
 	std::int64_t frames = 0; // still image: how many times (0: endless); others: a limit (0: all)
 	double fps = 30.0; // still image and folder: the rate reported to sinks
+	FrameFit fit = FrameFit::Crop; // a frame of another shape than width x height
 };
 
 std::unique_ptr<CameraSource> makeVideoFileSource(const std::string &path, const FileSourceOptions &options);

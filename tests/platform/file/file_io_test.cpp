@@ -257,3 +257,41 @@ TEST(FileIo, UnwritableOutputsSayWhy)
 	const Status d = makeVideoFileSink(dir / "out.mp4", "toolong")->open({ 32, 32, 30 });
 	EXPECT_NE(d.message().find("four characters"), std::string::npos) << d.message();
 }
+
+// A 2:1 picture into a square frame: red | grey | grey | blue in quarters across.
+TEST(FileIo, AFrameOfAnotherShapeIsCroppedLetterboxedOrStretched)
+{
+	TempDir dir;
+	cv::Mat wide(200, 400, CV_8UC3, cv::Scalar(128, 128, 128));
+	wide(cv::Rect(0, 0, 100, 200)).setTo(cv::Scalar(0, 0, 255));
+	wide(cv::Rect(300, 0, 100, 200)).setTo(cv::Scalar(255, 0, 0));
+	const std::string path = dir / "wide.png";
+	ASSERT_TRUE(cv::imwrite(path, wide));
+	const auto frameWith = [&](FrameFit fit) {
+		FileSourceOptions o;
+		o.width = o.height = 200;
+		o.fit = fit;
+		auto source = makeStillImageSource(path, o);
+		EXPECT_TRUE(source->open());
+		OwnedImage frame(PixelFormat::Bgr888, 200, 200);
+		EXPECT_EQ(source->read(frame.view()), ReadResult::Frame) << source->lastError();
+		return matOf(frame).clone();
+	};
+	const auto at = [](const cv::Mat &m, int x, int y) { return m.at<cv::Vec3b>(y, x); };
+	const cv::Vec3b grey(128, 128, 128), red(0, 0, 255), blue(255, 0, 0), black(0, 0, 0);
+
+	const cv::Mat crop = frameWith(FrameFit::Crop); // the middle half, filling the frame
+	for (int x : { 2, 100, 197 })
+		for (int y : { 2, 100, 197 })
+			EXPECT_EQ(at(crop, x, y), grey) << "crop at " << x << "," << y;
+	const cv::Mat box = frameWith(FrameFit::Letterbox); // all of it, 200x100, bars above and below
+	EXPECT_EQ(at(box, 100, 20), black);
+	EXPECT_EQ(at(box, 100, 180), black);
+	EXPECT_EQ(at(box, 20, 100), red);
+	EXPECT_EQ(at(box, 100, 100), grey);
+	EXPECT_EQ(at(box, 180, 100), blue);
+	const cv::Mat stretched = frameWith(FrameFit::Stretch); // all of it, squeezed across
+	EXPECT_EQ(at(stretched, 20, 20), red);
+	EXPECT_EQ(at(stretched, 180, 180), blue);
+	EXPECT_EQ(at(stretched, 100, 100), grey);
+}
