@@ -13,6 +13,7 @@ add_library(moodcam_firmware STATIC
   resilient_source.cpp
   service_monitor.cpp
   stats_report.cpp
+  thread_worker.cpp
   trace_writer.cpp
 )
 target_link_libraries(moodcam_firmware

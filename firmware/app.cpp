@@ -11,6 +11,7 @@
 #include "firmware/platform_factory.hpp"
 #include "firmware/service_monitor.hpp"
 #include "firmware/stats_report.hpp"
+#include "firmware/thread_worker.hpp"
 #include "firmware/trace_writer.hpp"
 #include "platform/api/clock.hpp"
 #include "platform/file/file_identity.hpp"
@@ -179,12 +180,15 @@ int runApp(const std::vector<std::string> &args, StderrFilter *filter)
 		return fail(kExitOutput, sink.status());
 
 	// A missing or broken model turns the effect off, never the camera: frames pass through.
+	// Live, the person's appearance is solved off the frame thread, so their first frames are not
+	// held up; a file waits for it (the same output on every run).
+	ThreadWorker worker; // outlives the pipeline, whose fit stage posts to it
 	Pipeline pipeline;
 	const std::array<std::string, fit::kNumExpressions> *shapeNames = nullptr; // the trace's v columns
 	if (auto face = makeFaceStage(cfg.models); face) {
 		if (Status s = pipeline.addStage(std::move(face.value())); !s)
 			return fail(kExitUsage, s);
-		if (auto fit = makeFitStage(cfg.models); fit) {
+		if (auto fit = makeFitStage(cfg.models, in.live ? &worker : nullptr); fit) {
 			const fit::FaceModel &model = fit.value()->model(); // the stage, and so the model, lives in the pipeline
 			shapeNames = &model.expressionNames;
 			if (Status s = pipeline.addStage(std::move(fit.value())); !s)

@@ -24,7 +24,7 @@ Result<std::unique_ptr<Stage>> makeFaceStage(const ModelsConfig &models)
 	return std::unique_ptr<Stage>(std::make_unique<FaceStage>(std::move(*detector), std::move(*estimator)));
 }
 
-Result<std::unique_ptr<fit::FitStage>> makeFitStage(const ModelsConfig &models)
+Result<std::unique_ptr<fit::FitStage>> makeFitStage(const ModelsConfig &models, Worker *worker)
 {
 	auto file = nn::ModelFile::readFile(models.faceModel);
 	if (!file)
@@ -32,7 +32,9 @@ Result<std::unique_ptr<fit::FitStage>> makeFitStage(const ModelsConfig &models)
 	auto model = fit::FaceModel::load(*file);
 	if (!model)
 		return model.status().withContext("3D fit off");
-	return std::make_unique<fit::FitStage>(std::make_unique<fit::FaceModel>(std::move(*model)));
+	fit::FitStageSettings s;
+	s.worker = worker;
+	return std::make_unique<fit::FitStage>(std::make_unique<fit::FaceModel>(std::move(*model)), s);
 }
 
 Result<std::unique_ptr<Stage>> makeTransformStage(const ModelsConfig &models, const EffectConfig &effect, const fit::FaceModel &model,

@@ -16,7 +16,8 @@ namespace moodcam {
 // The "landmarks" stage, or an error naming the file and what is wrong with it.
 Result<std::unique_ptr<Stage>> makeFaceStage(const ModelsConfig &models);
 // The "fit" stage (3D face model fitted to the landmarks), or an error naming the file and problem.
-Result<std::unique_ptr<fit::FitStage>> makeFitStage(const ModelsConfig &models);
+// worker (may be null): where the person's appearance is solved, off the frame thread.
+Result<std::unique_ptr<fit::FitStage>> makeFitStage(const ModelsConfig &models, Worker *worker = nullptr);
 // The "transform" stage (expression mapping, Eq. 6) for the fit's face model; `target` is the
 // selection the buttons change, read per frame; `warnings` gets what the bundle holds only a part of.
 Result<std::unique_ptr<Stage>> makeTransformStage(const ModelsConfig &models, const EffectConfig &effect, const fit::FaceModel &model,

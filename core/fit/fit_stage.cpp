@@ -7,6 +7,12 @@ namespace moodcam::fit {
 
 FitStage::FitStage(std::unique_ptr<FaceModel> model, const FitStageSettings &settings) : model_(std::move(model)), settings_(settings) {}
 
+FitStage::~FitStage()
+{
+	if (settings_.worker)
+		settings_.worker->wait(); // the job uses this stage's estimator
+}
+
 Status FitStage::configure(const PipelineSettings &settings)
 {
 	if (!model_)
@@ -16,6 +22,10 @@ Status FitStage::configure(const PipelineSettings &settings)
 	if (settings_.appearanceFrames < 1 || settings_.appearanceFrames > settings_.appearance.maxFrames || settings_.appearanceEvery < 1)
 		return invalidArgument("fit: appearance frames must be 1.." + std::to_string(settings_.appearance.maxFrames) +
 				       " taken at least 1 frame apart");
+	if (settings_.worker)
+		settings_.worker->wait();
+	solving_ = false;
+	solved_.reset();
 	width_ = settings.width;
 	height_ = settings.height;
 	if (Status s = fitter_.configure(*model_, settings_.fit, width_, height_); !s)
@@ -38,15 +48,19 @@ Status FitStage::configure(const PipelineSettings &settings)
 
 void FitStage::process(FrameContext &ctx) noexcept
 {
+	if (solving_)
+		takeSolved();
 	ctx.identity = &fitter_.identity();
 	ctx.appearance = appearance_.valid ? &appearance_ : nullptr;
 	if (!ctx.frame || !ctx.face.found) {
 		ctx.fit.valid = false;
 		if (++lostFrames_ == forgetFrames_) {
 			fitter_.reset();
-			estimator_.reset();
+			if (!solving_) // the worker's estimator: it is reset when its result is taken
+				estimator_.reset();
 			appearance_.valid = false;
 			wasCalibrated_ = false;
+			++generation_;
 		}
 		return;
 	}
@@ -58,7 +72,7 @@ void FitStage::process(FrameContext &ctx) noexcept
 		wasCalibrated_ = true;
 		calibrations_.fetch_add(1, std::memory_order_relaxed);
 	}
-	if (fitter_.calibrated() && !appearance_.valid)
+	if (fitter_.calibrated() && !appearance_.valid && !solving_)
 		collectAppearance(ctx);
 	ctx.appearance = appearance_.valid ? &appearance_ : nullptr;
 }
@@ -76,10 +90,41 @@ void FitStage::collectAppearance(FrameContext &ctx) noexcept
 		return;
 	if (estimator_.frames() < settings_.appearanceFrames)
 		return;
+	if (settings_.worker) {
+		solvingGeneration_ = generation_;
+		solving_ = settings_.worker->post(&FitStage::solveJob, this);
+		if (solving_)
+			return;
+	}
 	if (auto solved = estimator_.solve(); solved) {
 		appearance_ = std::move(*solved);
 		appearances_.fetch_add(1, std::memory_order_relaxed);
 	}
+	estimator_.reset();
+}
+
+void FitStage::solveJob(void *stage) noexcept
+{
+	auto *self = static_cast<FitStage *>(stage);
+	try {
+		auto solved = self->estimator_.solve();
+		if (solved)
+			self->solved_.emplace(std::move(*solved));
+	} catch (...) { // out of memory: no appearance this time; the next person tries again
+		self->solved_.reset();
+	}
+}
+
+void FitStage::takeSolved() noexcept
+{
+	if (settings_.worker->busy())
+		return;
+	solving_ = false;
+	if (solved_ && solvingGeneration_ == generation_) {
+		appearance_ = std::move(*solved_);
+		appearances_.fetch_add(1, std::memory_order_relaxed);
+	}
+	solved_.reset();
 	estimator_.reset();
 }
 

@@ -621,6 +621,36 @@ std::vector<std::vector<std::string>> readCsv(const std::string &path)
 
 } // namespace
 
+// A person appearing on a live input is learnt (identity, then the appearance solve) without
+// holding up the frames: the fit stage's longest frame stays within two frame intervals.
+TEST(MoodcamCli, APersonAppearingLiveDoesNotHoldUpTheFrames)
+{
+	const std::string demo = MOODCAM_DEMO_CLIP;
+	if (!std::filesystem::exists(demo) || !std::filesystem::exists(MOODCAM_MODEL_DIR "/face_model.mcm"))
+		GTEST_SKIP() << "needs the demo clip and the converted models (native build)";
+	const char *wrapper = std::getenv("MOODCAM_EXEC_WRAPPER");
+	if (wrapper && *wrapper)
+		GTEST_SKIP() << "the emulator runs several times slower than the box: its frame times say nothing";
+#ifndef NDEBUG
+	GTEST_SKIP() << "a sanitized debug build runs several times slower than the box: its frame times say nothing";
+#endif
+	TempDir dir;
+	cv::VideoCapture clip(demo);
+	cv::Mat still;
+	for (int i = 0; i <= 10; ++i)
+		ASSERT_TRUE(clip.read(still));
+	ASSERT_TRUE(cv::imwrite(dir / "face.png", still));
+	const ProcessResult r =
+		runMoodcam({ "--config", writeFile(dir, "live.toml", "[input]\nrealtime = true\n"), "--input", dir / "face.png", "--frames",
+			     "120", "--output", "null", "--model-dir", MOODCAM_MODEL_DIR, "--expression", "happy", "--stats" });
+	ASSERT_EQ(r.exitCode, 0) << r.err;
+	const auto fit = r.out.find("\"fit\":{");
+	ASSERT_NE(fit, std::string::npos) << r.out;
+	EXPECT_NE(r.out.find("\"appearances\":1", fit), std::string::npos) << "the person was learnt: " << r.out;
+	const double maxMs = std::stod(r.out.substr(r.out.find("\"max_ms\":", fit) + 9));
+	EXPECT_LE(maxMs, 2 * 1000.0 / 30.0) << r.out;
+}
+
 TEST(MoodcamCli, TraceHasOneRowPerFrameWithWhatTheStagesDecided)
 {
 	const std::string demo = MOODCAM_DEMO_CLIP;

@@ -207,6 +207,92 @@ TEST_F(FitStageTest, CalibratesEstimatesTheAppearanceThenAllocatesNothing)
 	EXPECT_EQ(c[1].value, 2);
 }
 
+// A worker that runs its job when the test says: the stage must go on without the appearance
+// meanwhile, take it when done, and drop it when the person left during the solve.
+class ManualWorker final : public Worker
+{
+public:
+	bool post(void (*job)(void *), void *arg) noexcept override
+	{
+		if (job_)
+			return false;
+		job_ = job, arg_ = arg;
+		++posted;
+		return true;
+	}
+	bool busy() const noexcept override { return job_ != nullptr; }
+	void wait() noexcept override { finish(); }
+	void finish() noexcept
+	{
+		if (job_)
+			job_(arg_);
+		job_ = nullptr;
+	}
+	int posted = 0;
+
+private:
+	void (*job_)(void *) = nullptr;
+	void *arg_ = nullptr;
+};
+
+TEST_F(FitStageTest, TheAppearanceIsSolvedOnTheWorkerAndTakenWhenDone)
+{
+	synth::FaceSynth synth(*model_, 33);
+	synth.newPerson();
+	synth::PerformanceSettings ps;
+	ps.maxYawDeg = 15.0f, ps.maxPitchDeg = 10.0f;
+	FaceRenderer renderer(*model_);
+	ManualWorker worker;
+	FitStageSettings fs;
+	fs.worker = &worker;
+	FitStage stage(loadModel(), fs);
+	PipelineSettings settings;
+	settings.width = kW, settings.height = kH, settings.fps = 30.0;
+	ASSERT_TRUE(stage.configure(settings));
+	OwnedImage image(PixelFormat::Bgr888, kW, kH);
+	Frame frame;
+	frame.image = image.view();
+	FrameContext ctx;
+	ctx.frame = &frame;
+	const auto frames = synth.performance(90, ps);
+	std::size_t i = 0;
+	const auto feed = [&](bool face) {
+		renderer.render(synth.identity(), frames[i % frames.size()], knownAppearance(), image);
+		ctx.face.found = face;
+		ctx.face.landmarks = frames[i % frames.size()].landmarks;
+		stage.process(ctx);
+		++i;
+	};
+	while (worker.posted == 0 && i < 80)
+		feed(true);
+	ASSERT_EQ(worker.posted, 1) << "the solve went to the worker";
+	for (int k = 0; k < 5; ++k) { // it is still solving: frames go on without an appearance
+		feed(true);
+		EXPECT_EQ(ctx.appearance, nullptr);
+	}
+	worker.finish();
+	feed(true);
+	ASSERT_NE(ctx.appearance, nullptr) << "taken on the next frame";
+	StageCounter c[3];
+	stage.counters(c, 3);
+	EXPECT_EQ(c[2].value, 1);
+
+	// Someone new, and gone again while their appearance is solved: theirs is not used.
+	for (int k = 0; k < 61; ++k)
+		feed(false);
+	synth.newPerson();
+	while (worker.posted == 1 && i < 400)
+		feed(true);
+	ASSERT_EQ(worker.posted, 2);
+	for (int k = 0; k < 61; ++k)
+		feed(false);
+	worker.finish();
+	feed(false);
+	EXPECT_EQ(ctx.appearance, nullptr);
+	stage.counters(c, 3);
+	EXPECT_EQ(c[2].value, 1) << "the solve of a person who left is dropped";
+}
+
 TEST_F(FitStageTest, RefusesBadSettingsByName)
 {
 	FitStage stage(loadModel());
