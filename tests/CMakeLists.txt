@@ -355,6 +355,21 @@ if(TARGET moodcam-demo-input)
   add_dependencies(moodcam_cli_test moodcam-demo-input)
 endif()
 
+# Two minutes of the live pipeline (native Release only; `ctest -LE soak` leaves it out).
+if(MOODCAM_RELEASE_HOST_TESTS)
+  moodcam_test(soak_test
+    SOURCES firmware/soak_test.cpp
+    LIBS moodcam_test_support ${OpenCV_LIBS}
+    LABEL soak
+    TIMEOUT 300)
+  target_include_directories(soak_test PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_compile_definitions(soak_test PRIVATE MOODCAM_DEMO_CLIP="${MOODCAM_DEMO_CLIP}")
+  add_dependencies(soak_test moodcam)
+  if(TARGET moodcam-demo-input)
+    add_dependencies(soak_test moodcam-demo-input)
+  endif()
+endif()
+
 # Shipped systemd units parse cleanly (host tool, not an emulated binary).
 if(NOT CMAKE_CROSSCOMPILING)
   add_test(NAME systemd.verify_units
