@@ -14,6 +14,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <filesystem>
@@ -218,22 +220,64 @@ TEST(OutputFile, AFramePatternTooWideIsRefusedAtOnce)
 	EXPECT_NE(inFolder.message().find("in the file name"), std::string::npos) << inFolder.message();
 }
 
+// The permission cases need a user the files are closed to: as root (CI), a child process that
+// has given up root runs them; its exit code is the number of checks that failed.
 TEST(OutputFile, ErrorsNameTheCause)
 {
 	EXPECT_EQ(describeFileError(EACCES), "permission denied");
 	EXPECT_EQ(describeFileError(EROFS), "read-only file system");
 	EXPECT_EQ(describeFileError(ENOSPC), "no space left on the device");
 	EXPECT_EQ(describeFileError(ENOENT), "no such file or folder");
-	if (::geteuid() == 0)
-		GTEST_SKIP() << "root writes into any folder: the permission case needs another user";
 	TempDir dir;
+	ASSERT_EQ(::chmod(dir.path().c_str(), 0755), 0);
 	fs::create_directory(dir / "ro");
+	fs::create_directory(dir / "in");
+	ASSERT_TRUE(cv::imwrite(dir / "in/000.png", cv::Mat(16, 16, CV_8UC3, cv::Scalar(1, 2, 3))));
+	ASSERT_TRUE(cv::imwrite(dir / "in/001.png", cv::Mat(16, 16, CV_8UC3, cv::Scalar(1, 2, 3))));
+	ASSERT_TRUE(cv::imwrite(dir / "closed.png", cv::Mat(16, 16, CV_8UC3, cv::Scalar(1, 2, 3))));
+	for (const char *closed : { "closed.png", "in/001.png" })
+		ASSERT_EQ(::chmod((dir / closed).c_str(), 0), 0);
 	ASSERT_EQ(::chmod((dir / "ro").c_str(), 0555), 0);
-	const Status video = makeVideoFileSink(dir / "ro/out.mp4", "mp4v")->open({ 32, 32, 30 });
-	EXPECT_NE(video.message().find("permission denied"), std::string::npos) << video.message();
-	const Status png = makePngSequenceSink(dir / "ro/%03d.png")->open({ 32, 32, 30 });
-	EXPECT_NE(png.message().find("permission denied"), std::string::npos) << png.message();
-	::chmod((dir / "ro").c_str(), 0755);
+	const auto checks = [&]() {
+		int failed = 0;
+		const auto expect = [&](const std::string &message, const char *words) {
+			if (message.find(words) == std::string::npos) {
+				std::fprintf(stderr, "expected '%s' in: %s\n", words, message.c_str());
+				++failed;
+			}
+		};
+		expect(makeVideoFileSink(dir / "ro/out.mp4", "mp4v")->open({ 32, 32, 30 }).message(), "permission denied");
+		expect(makePngSequenceSink(dir / "ro/%03d.png")->open({ 32, 32, 30 }).message(), "permission denied");
+		expect(makePngSequenceSink(dir / "ro/new/")->open({ 32, 32, 30 }).message(), "permission denied");
+		expect(makeStillImageSource(dir / "closed.png", {})->open().message(), "permission denied");
+		auto folder = makeImageFolderSource(dir / "in", {});
+		if (!folder->open()) {
+			++failed;
+		} else {
+			OwnedImage frame(PixelFormat::Bgr888, 16, 16);
+			failed += folder->read(frame.view()) != ReadResult::Frame;
+			failed += folder->read(frame.view()) != ReadResult::Error;
+			expect(folder->lastError(), "cannot open for reading: permission denied");
+		}
+		return failed;
+	};
+	if (::geteuid() != 0) {
+		EXPECT_EQ(checks(), 0);
+		return;
+	}
+	const pid_t child = ::fork();
+	ASSERT_GE(child, 0);
+	if (child == 0) {
+		if (::setgid(65534) != 0 || ::setuid(65534) != 0)
+			::_exit(100);
+		::_exit(checks());
+	}
+	int status = 0;
+	ASSERT_EQ(::waitpid(child, &status, 0), child);
+	ASSERT_TRUE(WIFEXITED(status));
+	if (WEXITSTATUS(status) == 100)
+		GTEST_SKIP() << "cannot become another user here";
+	EXPECT_EQ(WEXITSTATUS(status), 0) << "checks failed as user 65534 (see above)";
 }
 
 TEST(FileIdentity, FramePatternsMatchTheNamesTheyMake)
