@@ -77,6 +77,8 @@ FaceTracker::FaceTracker(FaceDetector &detector, LandmarkEstimator &estimator, c
 void FaceTracker::reset() noexcept
 {
 	tracking_ = false;
+	lostUser_ = false;
+	otherCount_ = 0;
 	framesSinceVerify_ = 0;
 	missedVerifications_ = 0;
 	detections_ = 0;
@@ -84,12 +86,35 @@ void FaceTracker::reset() noexcept
 		f.reset();
 }
 
-bool FaceTracker::acquire(const ImageView &frame, FaceSquare &square) noexcept
+void FaceTracker::rememberOthers(const FaceBox *boxes, int n, const FaceSquare &square) noexcept
+{
+	otherCount_ = 0;
+	for (int i = 0; i < n && otherCount_ < kMaxOthers; ++i) {
+		const float x = boxes[i].x + 0.5f * boxes[i].w, y = boxes[i].y + 0.5f * boxes[i].h;
+		if (!(x >= square.x && x <= square.x + square.side && y >= square.y && y <= square.y + square.side))
+			others_[otherCount_++] = boxes[i];
+	}
+}
+
+bool FaceTracker::acquire(const ImageView &frame, FaceSquare &square, bool avoidOthers) noexcept
 {
 	constexpr int kMaxFaces = 8;
-	FaceBox boxes[kMaxFaces];
+	FaceBox found[kMaxFaces];
 	++detections_;
-	const int n = detector_.detect(frame, nullptr, boxes, kMaxFaces);
+	const int detected = detector_.detect(frame, nullptr, found, kMaxFaces);
+	// While the user is waited for, a face where someone else was is that someone.
+	FaceBox boxes[kMaxFaces];
+	int n = 0;
+	for (int i = 0; i < detected; ++i) {
+		bool other = false;
+		for (int k = 0; avoidOthers && k < otherCount_ && !other; ++k) {
+			const FaceBox &o = others_[k];
+			other = std::hypot(found[i].x + 0.5f * found[i].w - o.x - 0.5f * o.w,
+					   found[i].y + 0.5f * found[i].h - o.y - 0.5f * o.h) < std::max(o.w, o.h);
+		}
+		if (!other)
+			boxes[n++] = found[i];
+	}
 	if (n < 1)
 		return false;
 	// Several people: the largest face near the centre, the one the call is about; a face of the
@@ -108,6 +133,7 @@ bool FaceTracker::acquire(const ImageView &frame, FaceSquare &square) noexcept
 	const FaceBox box = boxes[best];
 	detectedBox_ = box;
 	square = squareFromDetection(box);
+	rememberOthers(found, detected, square);
 	return true;
 }
 
@@ -141,8 +167,10 @@ void FaceTracker::process(const ImageView &frame, std::int64_t timestampNs, Face
 	} else {
 		for (OneEuroFilter &f : filters_)
 			f.reset();
-		if (!acquire(frame, square))
+		const bool waiting = lostUser_ && static_cast<double>(timestampNs - lostNs_) <= settings_.waitForTheUserS * 1e9;
+		if (!acquire(frame, square, waiting))
 			return;
+		lostUser_ = false;
 		state = TrackState::Detected;
 		missedVerifications_ = 0;
 		framesSinceVerify_ = 0;
@@ -174,10 +202,16 @@ void FaceTracker::process(const ImageView &frame, std::int64_t timestampNs, Face
 			confirmed = x >= square.x && x <= square.x + square.side && y >= square.y && y <= square.y + square.side;
 		}
 		missedVerifications_ = confirmed ? 0 : missedVerifications_ + 1;
+		if (confirmed)
+			rememberOthers(found, n, square);
 	}
 	if (missedVerifications_ > 0)
 		confidence *= missedVerifications_ >= settings_.maxMissedVerifications ? 0.0f : 0.75f;
 	if (confidence < settings_.minConfidence) {
+		if (tracking_) { // the user's face, lost now: waited for
+			lostUser_ = true;
+			lostNs_ = timestampNs;
+		}
 		tracking_ = false;
 		out.confidence = confidence;
 		return;

@@ -16,6 +16,10 @@ struct FaceTrackerSettings {
 	float minConfidence = 0.5f; // below: the face is lost, the next frame detects again
 	int verifyEveryFrames = 10; // re-check a track with the detector in its neighbourhood
 	int maxMissedVerifications = 2; // a track the detector cannot confirm this often is dropped
+	// A face lost (a hand over it, a turn away, blur) is waited for this long: the others the
+	// detector saw beside it are not taken meanwhile, who would otherwise be followed (and
+	// transformed) from then on. As long as the fit remembers the person (FitStageSettings::forgetAfterS).
+	double waitForTheUserS = 2.0;
 	// Smoothing in face units: coordinates are divided by the inter-ocular distance first, so the
 	// same settings hold for near and far faces.
 	OneEuroSettings smoothing { 0.5f, 4.0f, 2.0f };
@@ -44,7 +48,10 @@ public:
 	int detections() const noexcept { return detections_; }
 
 private:
-	bool acquire(const ImageView &frame, FaceSquare &square) noexcept;
+	// avoidOthers: not a face where one of others_ was (see waitForTheUserS).
+	bool acquire(const ImageView &frame, FaceSquare &square, bool avoidOthers = false) noexcept;
+	// The faces of a full-frame detection other than the tracked one (centre inside square).
+	void rememberOthers(const FaceBox *boxes, int n, const FaceSquare &square) noexcept;
 	float estimate(const ImageView &frame, const FaceSquare &square, Landmarks &raw) noexcept;
 	void smooth(const Landmarks &raw, std::int64_t timestampNs, Landmarks &out) noexcept;
 
@@ -59,6 +66,12 @@ private:
 	int missedVerifications_ = 0;
 	int detections_ = 0;
 	std::int64_t lastNs_ = 0;
+	// The other people the detector last saw beside the user, and when the user was lost.
+	static constexpr int kMaxOthers = 8;
+	std::array<FaceBox, kMaxOthers> others_ {};
+	int otherCount_ = 0;
+	bool lostUser_ = false;
+	std::int64_t lostNs_ = 0;
 	std::array<OneEuroFilter, 2 * kNumLandmarks> filters_ {};
 };
 

@@ -8,6 +8,7 @@
 #include "tools/synth/call_framing.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -177,6 +178,102 @@ template <typename DetectorFor> void RealFaceLandmarks::compare(DetectorFor dete
 		EXPECT_LE(mean, 0.03f);
 		EXPECT_LE(worst, 0.06f);
 	}
+}
+
+// Where a real face is lost and how soon it is back: each framed face held still for a second,
+// then a second of something a call brings (a hand over the face, blur, the light going, a roll of
+// the head, fast sideways motion, leaving the frame), then still again. Reported per case; the face
+// must be found again within 0.5 s of the disturbance ending. Found means the same person: the demo
+// photos hold others beside them, and a track that moved to one of them has lost the user.
+TEST_F(RealFaceLandmarks, TheTrackerFindsTheFaceAgainWithinHalfASecond)
+{
+	auto detector = CnnFaceDetector::open(MOODCAM_MODEL_DIR "/detector.mcm");
+	ASSERT_TRUE(detector) << detector.status().message();
+	struct Disturbance {
+		const char *name;
+		void (*apply)(const cv::Mat &still, const cv::Rect &face, double t, cv::Mat &out); // t: 0..1 over the second
+		double (*shiftX)(double t) = [](double) { return 0.0; }; // where the face is moved to
+	};
+	const Disturbance cases[] = {
+		{ "hand over the face",
+		  [](const cv::Mat &still, const cv::Rect &face, double, cv::Mat &out) {
+			  still.copyTo(out);
+			  const int pad = face.width / 5;
+			  cv::rectangle(out, cv::Rect(face.x - pad, face.y - pad, face.width + 2 * pad, face.height + 2 * pad),
+					cv::Scalar(96, 128, 176), cv::FILLED);
+		  } },
+		{ "blur (sigma 10)",
+		  [](const cv::Mat &still, const cv::Rect &, double, cv::Mat &out) { cv::GaussianBlur(still, out, {}, 10.0); } },
+		{ "the light going (x0.35)",
+		  [](const cv::Mat &still, const cv::Rect &, double, cv::Mat &out) { still.convertTo(out, -1, 0.35, 0.0); } },
+		{ "head roll up to 34 degrees",
+		  [](const cv::Mat &still, const cv::Rect &face, double t, cv::Mat &out) {
+			  const cv::Point2f c(face.x + 0.5f * face.width, face.y + 0.5f * face.height);
+			  cv::warpAffine(still, out, cv::getRotationMatrix2D(c, 34.0 * std::sin(M_PI * t), 1.0), still.size());
+		  } },
+		{ "fast sideways motion (up to 94 px a frame)",
+		  [](const cv::Mat &still, const cv::Rect &, double t, cv::Mat &out) {
+			  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 150.0 * std::sin(2 * M_PI * 3 * t), 0, 1, 0);
+			  cv::warpAffine(still, out, shift, still.size());
+		  },
+		  [](double t) { return 150.0 * std::sin(2 * M_PI * 3 * t); } },
+		{ "leaving the frame and coming back",
+		  [](const cv::Mat &still, const cv::Rect &, double t, cv::Mat &out) {
+			  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, -900.0 * std::sin(M_PI * t), 0, 1, 0);
+			  cv::warpAffine(still, out, shift, still.size());
+		  },
+		  [](double t) { return -900.0 * std::sin(M_PI * t); } },
+	};
+	constexpr int kFps = 30, kBackWithin = kFps / 2;
+	int clips = 0;
+	for (const auto &p : photos_) {
+		// The first face upstream finds in each of the first four photos (three hold others beside).
+		if (p.path.find("/shared/") != std::string::npos && !std::filesystem::exists(p.path))
+			continue;
+		const std::string name = synth::framedName(p.path, 0);
+		if (!upstream_.count(name) || !upstream_[name].found)
+			continue;
+		const cv::Mat img = cv::imread(p.path, cv::IMREAD_COLOR);
+		ASSERT_FALSE(img.empty()) << p.path;
+		const cv::Mat still = synth::frameAsCall(img, p.faces[0].box, 1.0f / 3.0f, cv::Size(1280, 720));
+		const FaceBox &b = upstream_[name].box;
+		const cv::Rect face(static_cast<int>(b.x), static_cast<int>(b.y), static_cast<int>(b.w), static_cast<int>(b.h));
+		for (const Disturbance &d : cases) {
+			FaceTracker tracker(**detector, *estimator_);
+			FaceResult r;
+			cv::Mat frame;
+			int lostBefore = 0, lostDuring = 0, lastLost = -1, foundAgain = -1;
+			for (int f = 0; f < 3 * kFps; ++f) {
+				const bool disturbed = f >= kFps && f < 2 * kFps;
+				const double t = (f - kFps) / static_cast<double>(kFps);
+				if (disturbed)
+					d.apply(still, face, t, frame);
+				else
+					still.copyTo(frame);
+				const float faceX = b.x + 0.5f * b.w + (disturbed ? static_cast<float>(d.shiftX(t)) : 0.0f);
+				tracker.process(test::viewOf(frame), f * 33'333'333LL, r);
+				// Found means this person: another face of the photo taken meanwhile counts as lost.
+				Point2f c;
+				for (const Point2f &pt : r.landmarks)
+					c.x += pt.x / kNumLandmarks, c.y += pt.y / kNumLandmarks;
+				const bool theirs = r.found && std::hypot(c.x - faceX, c.y - (b.y + 0.5f * b.h)) < 0.5f * b.w;
+				if (!theirs) {
+					lostBefore += f < kFps;
+					lostDuring += f >= kFps && f < 2 * kFps;
+					lastLost = f;
+				} else if (f >= 2 * kFps && foundAgain < 0) {
+					foundAgain = f;
+				}
+			}
+			std::printf("%-12s %-42s lost %2d of 30 frames; back %s\n", name.c_str(), d.name, lostDuring,
+				    lastLost < kFps ? "(never lost)" : (std::to_string(foundAgain - 2 * kFps) + " frames after").c_str());
+			EXPECT_EQ(lostBefore, 0) << name << ": " << d.name;
+			EXPECT_LT(lastLost, 2 * kFps + kBackWithin) << name << ": " << d.name << ": still lost at frame " << lastLost;
+		}
+		if (++clips == 4)
+			break;
+	}
+	EXPECT_GE(clips, 3);
 }
 
 } // namespace
