@@ -635,11 +635,7 @@ TEST(MoodcamCli, APersonAppearingLiveDoesNotHoldUpTheFrames)
 	GTEST_SKIP() << "a sanitized debug build runs several times slower than the box: its frame times say nothing";
 #endif
 	TempDir dir;
-	cv::VideoCapture clip(demo);
-	cv::Mat still;
-	for (int i = 0; i <= 10; ++i)
-		ASSERT_TRUE(clip.read(still));
-	ASSERT_TRUE(cv::imwrite(dir / "face.png", still));
+	ASSERT_TRUE(saveVideoFrame(demo, 10, dir / "face.png"));
 	const ProcessResult r =
 		runMoodcam({ "--config", writeFile(dir, "live.toml", "[input]\nrealtime = true\n"), "--input", dir / "face.png", "--frames",
 			     "120", "--output", "null", "--model-dir", MOODCAM_MODEL_DIR, "--expression", "happy", "--stats" });

@@ -1,11 +1,10 @@
 // Two minutes of the whole pipeline on a live (paced) face: memory stays flat after warm-up and
 // the frame rate does not drift. Labelled "soak": `ctest -LE soak` leaves it out.
+#include "tests/support/cv_images.hpp"
 #include "tests/support/run_process.hpp"
 #include "tests/support/temp_dir.hpp"
 
 #include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/videoio.hpp>
 
 #include <chrono>
 #include <csignal>
@@ -37,11 +36,7 @@ TEST(Soak, TwoMinutesLiveKeepMemoryFlatAndTheFrameRateSteady)
 	if (!std::filesystem::exists(demo) || !std::filesystem::exists(MOODCAM_MODEL_DIR "/face_model.mcm"))
 		GTEST_SKIP() << "needs the demo clip and the converted models (native build)";
 	TempDir dir;
-	cv::VideoCapture clip(demo);
-	cv::Mat still;
-	for (int i = 0; i <= 10; ++i)
-		ASSERT_TRUE(clip.read(still));
-	ASSERT_TRUE(cv::imwrite(dir / "face.png", still));
+	ASSERT_TRUE(saveVideoFrame(demo, 10, dir / "face.png"));
 	std::ofstream(dir / "live.toml") << "[input]\nrealtime = true\n[log]\nhealth_interval_s = 10\n";
 	constexpr int kSeconds = 120;
 	Child child({ binPath("moodcam"), "--config", dir / "live.toml", "--input", dir / "face.png", "--frames",

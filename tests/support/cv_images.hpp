@@ -5,6 +5,10 @@
 #include "core/base/owned_image.hpp"
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
+#include <string>
 
 #include <random>
 
@@ -17,6 +21,18 @@ inline cv::Mat noiseImage(int width, int height, unsigned seed)
 	for (std::size_t i = 0; i < m.total() * 3; ++i)
 		m.data[i] = static_cast<std::uint8_t>(rng());
 	return m;
+}
+
+// Frame `index` of a video saved as an image (a face held still, for paced inputs); false when
+// the video has no such frame or the image cannot be written.
+inline bool saveVideoFrame(const std::string &video, int index, const std::string &image)
+{
+	cv::VideoCapture clip(video);
+	cv::Mat frame;
+	for (int i = 0; i <= index; ++i)
+		if (!clip.read(frame))
+			return false;
+	return cv::imwrite(image, frame);
 }
 
 // A BGR888 OwnedImage seen as a cv::Mat (no copy).
