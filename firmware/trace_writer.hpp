@@ -50,7 +50,6 @@ private:
 	bool delayed_ = false;
 	double fps_ = 30.0;
 	Front held_;
-	bool failed_ = false;
 	std::int64_t rows_ = 0;
 };
 

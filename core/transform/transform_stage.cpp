@@ -45,7 +45,8 @@ Status TransformStage::configure(const PipelineSettings &settings)
 	return Status::ok();
 }
 
-bool TransformStage::mapFromUser(Expression target, const ExpressionVector &v, ExpressionVector &mapped, float &confidence) noexcept
+bool TransformStage::mapFromUser(Expression target, const ExpressionVector &v, ExpressionVector &mapped, float &confidence,
+				 bool &relayed) noexcept
 {
 	const bool ok = mapper_->map(settings_.source, target, v, mapped, confidence);
 	const auto [left, right] = settings_.smileShapes;
@@ -56,30 +57,30 @@ bool TransformStage::mapFromUser(Expression target, const ExpressionVector &v, E
 	const float w = std::clamp((smile - settings_.smileFrom) / (settings_.smileFull - settings_.smileFrom), 0.0f, 1.0f);
 	if (w <= 0.0f)
 		return ok;
-	ExpressionVector relayed;
+	ExpressionVector fromHappy;
 	float relayedConfidence = 0.0f;
-	if (!mapper_->map(Expression::Happy, target, v, relayed, relayedConfidence))
+	if (!mapper_->map(Expression::Happy, target, v, fromHappy, relayedConfidence))
 		return ok;
-	mapped += w * (relayed - mapped);
+	mapped += w * (fromHappy - mapped);
 	confidence += w * (relayedConfidence - confidence);
-	relayedFrame_ = true;
+	relayed = true;
 	return ok;
 }
 
 void TransformStage::mapBlended(const ExpressionVector &v, ExpressionVector &mapped, float &confidence) noexcept
 {
-	relayedFrame_ = false;
-	bool ok = mapFromUser(to_, v, mapped, confidence);
+	bool relayed = false;
+	bool ok = mapFromUser(to_, v, mapped, confidence, relayed);
 	if (ramp_ < 1.0f) {
 		ExpressionVector before;
 		float beforeConfidence = 0.0f;
-		ok = mapFromUser(from_, v, before, beforeConfidence) && ok;
+		ok = mapFromUser(from_, v, before, beforeConfidence, relayed) && ok;
 		mapped = before + ramp_ * (mapped - before);
 		confidence = beforeConfidence + ramp_ * (confidence - beforeConfidence);
 	}
 	if (!ok)
 		unmapped_.fetch_add(1, std::memory_order_relaxed);
-	if (relayedFrame_)
+	if (relayed)
 		relayed_.fetch_add(1, std::memory_order_relaxed);
 	// Intensity 0 keeps the user's own expression, 1 the full mapping.
 	mapped = v + intensity_ * (mapped - v);

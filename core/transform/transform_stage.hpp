@@ -46,8 +46,9 @@ private:
 		float focalPx;
 	};
 	void mapBlended(const ExpressionVector &v, ExpressionVector &mapped, float &confidence) noexcept;
-	// source → target, relayed through happy by as much as v smiles (see smileShapes).
-	bool mapFromUser(Expression target, const ExpressionVector &v, ExpressionVector &mapped, float &confidence) noexcept;
+	// source → target, relayed through happy by as much as v smiles (see smileShapes); relayed is
+	// set when it was.
+	bool mapFromUser(Expression target, const ExpressionVector &v, ExpressionVector &mapped, float &confidence, bool &relayed) noexcept;
 
 	std::unique_ptr<ExpressionMapper> mapper_;
 	LipBasis basis_;
@@ -58,7 +59,6 @@ private:
 	float ramp_ = 1.0f, rampStep_ = 1.0f, intensity_ = 1.0f;
 	std::array<Pose, kMaxWindowRadius + 1> poses_ {};
 	std::int64_t frames_ = 0; // since the window was last reset
-	bool relayedFrame_ = false; // this frame's mapping relayed a smile
 	std::atomic<std::int64_t> transformed_ { 0 }, unmapped_ { 0 }, relayed_ { 0 };
 };
 

@@ -31,12 +31,7 @@ namespace {
 Status checkWritableFolder(const std::string &what, const std::string &path, const fs::path &folder)
 {
 	const fs::path dir = folder.empty() ? fs::path(".") : folder;
-	struct stat st {};
-	if (::stat(dir.c_str(), &st) != 0)
-		return errno == ENOENT ? notFound(what + " '" + path + "': folder '" + dir.string() + "' does not exist")
-				       : ioError(what + " '" + path + "': folder '" + dir.string() + "': " + describeFileError(errno));
-	if (!S_ISDIR(st.st_mode))
-		return invalidArgument(what + " '" + path + "': '" + dir.string() + "' is not a folder");
+	MOODCAM_TRY(checkOutputFolder(what, path, dir.string()));
 	std::string probe = (dir / ".moodcam-probe-XXXXXX").string();
 	const int fd = ::mkostemp(probe.data(), O_CLOEXEC);
 	if (fd < 0)
@@ -264,6 +259,7 @@ public:
 			return lock.status();
 		lock_ = std::move(*lock);
 		temp_ = ((folder.empty() ? fs::path(".") : folder) / (".moodcam-" + std::to_string(::getpid()) + ".png.tmp")).string();
+		::unlink(temp_.c_str()); // left by a killed run of ours with the same pid; each frame's is renamed or removed
 		try {
 			encoded_.reserve(static_cast<std::size_t>(format.width) * static_cast<std::size_t>(format.height) * 3 + 4096);
 		} catch (const std::exception &) {
@@ -316,7 +312,6 @@ public:
 private:
 	bool writeWhole(const char *name) noexcept
 	{
-		::unlink(temp_.c_str()); // left by a run of ours with the same pid that was killed
 		const int fd =
 			retryOnEintr([&] { return ::open(temp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0666); });
 		if (fd < 0) {

@@ -73,6 +73,17 @@ fs::path folderOf(const std::string &target)
 
 } // namespace
 
+Status checkOutputFolder(const std::string &what, const std::string &target, const std::string &folder)
+{
+	struct stat st {};
+	if (::stat(folder.c_str(), &st) != 0)
+		return errno == ENOENT ? notFound(what + " '" + target + "': folder '" + folder + "' does not exist")
+				       : ioError(what + " '" + target + "': folder '" + folder + "': " + describeFileError(errno));
+	if (!S_ISDIR(st.st_mode))
+		return invalidArgument(what + " '" + target + "': '" + folder + "' is not a folder");
+	return Status::ok();
+}
+
 Result<OutputLock> OutputLock::acquire(const std::string &what, const std::string &target)
 {
 	OutputLock lock;
@@ -134,12 +145,7 @@ Result<OutputFile> OutputFile::create(const std::string &what, const std::string
 	if (name.empty() || name == "." || name == "..")
 		return invalidArgument(what + " '" + target + "': names a folder, not a file");
 	const fs::path folder = folderOf(target);
-	struct stat folderStat {};
-	if (::stat(folder.c_str(), &folderStat) != 0)
-		return errno == ENOENT ? notFound(what + " '" + target + "': folder '" + folder.string() + "' does not exist")
-				       : fail("folder '" + folder.string() + "': " + describeFileError(errno));
-	if (!S_ISDIR(folderStat.st_mode))
-		return invalidArgument(what + " '" + target + "': '" + folder.string() + "' is not a folder");
+	MOODCAM_TRY(checkOutputFolder(what, target, folder.string()));
 
 	OutputFile out;
 	out.what_ = what;

@@ -37,6 +37,9 @@ private:
 	int fd_ = -1;
 };
 
+// The folder an output (named target in messages) goes into exists and is a folder.
+Status checkOutputFolder(const std::string &what, const std::string &target, const std::string &folder);
+
 class OutputFile
 {
 public:
