@@ -6,6 +6,7 @@ add_library(moodcam_firmware STATIC
   button_control.cpp
   config.cpp
   face_models.cpp
+  fitted_source.cpp
   frame_loop.cpp
   options.cpp
   paced_source.cpp

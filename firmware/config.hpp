@@ -19,7 +19,7 @@ struct InputConfig {
 	double fps = 30.0;
 	std::int64_t frames = 0; // 0: all (a still image: endless)
 	bool realtime = false; // pace a file at fps and drop when behind, as a camera would
-	FrameFit fit = FrameFit::Crop; // a file of another shape than width x height
+	FrameFit fit = FrameFit::Crop; // a file, or a camera, of another shape than width x height
 };
 
 struct OutputConfig {

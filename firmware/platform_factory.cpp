@@ -1,6 +1,7 @@
 // Source and sink selection by the shape of the config string.
 #include "firmware/platform_factory.hpp"
 
+#include "firmware/fitted_source.hpp"
 #include "firmware/paced_source.hpp"
 #include "firmware/resilient_source.hpp"
 #include "platform/fake/fake_camera.hpp"
@@ -51,7 +52,11 @@ Result<std::unique_ptr<CameraSource>> makeSource(const InputConfig &input, Clock
 		if (startsWith(src, "camera:")) {
 #if MOODCAM_HAVE_LIBCAMERA
 			const LibcameraSettings ls { src.substr(7), rs.width, rs.height, rs.fps, 4, 200 };
-			maker = [ls] { return std::unique_ptr<CameraSource>(std::make_unique<LibcameraSource>(ls)); };
+			const FrameFit fit = input.fit;
+			maker = [ls, fit] {
+				return std::unique_ptr<CameraSource>(
+					std::make_unique<FittedSource>(std::make_unique<LibcameraSource>(ls), ls.width, ls.height, fit));
+			};
 #else
 			return unavailable("input '" + src + "': this build has no libcamera (MOODCAM_WITH_LIBCAMERA)");
 #endif
@@ -59,8 +64,10 @@ Result<std::unique_ptr<CameraSource>> makeSource(const InputConfig &input, Clock
 			const std::string device = src.substr(5);
 			const int w = rs.width, h = rs.height;
 			const double fps = rs.fps;
-			maker = [device, w, h, fps] {
-				return std::unique_ptr<CameraSource>(std::make_unique<V4l2CameraSource>(device, w, h, fps));
+			const FrameFit fit = input.fit;
+			maker = [device, w, h, fps, fit] {
+				return std::unique_ptr<CameraSource>(
+					std::make_unique<FittedSource>(std::make_unique<V4l2CameraSource>(device, w, h, fps), w, h, fit));
 			};
 		}
 		return std::unique_ptr<CameraSource>(

@@ -21,6 +21,7 @@ add_library(moodcam_platform_file STATIC
   file/file_identity.cpp
   file/image_header.cpp
   file/file_sources.cpp
+  file/frame_fitter.cpp
 )
 target_link_libraries(moodcam_platform_file PUBLIC moodcam_core moodcam_platform_system PRIVATE ${OpenCV_LIBS})
 target_include_directories(moodcam_platform_file PRIVATE ${OpenCV_INCLUDE_DIRS})

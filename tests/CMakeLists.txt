@@ -306,14 +306,17 @@ moodcam_test(firmware_test
   SOURCES firmware/config_test.cpp firmware/options_test.cpp firmware/frame_loop_test.cpp
           firmware/platform_factory_test.cpp firmware/stats_report_test.cpp firmware/frame_queue_test.cpp
           firmware/paced_source_test.cpp firmware/service_monitor_test.cpp firmware/resilient_source_test.cpp
-  LIBS moodcam_firmware moodcam_test_support PkgConfig::TOMLPP
+          firmware/fitted_source_test.cpp
+  LIBS moodcam_firmware moodcam_test_support PkgConfig::TOMLPP ${OpenCV_LIBS}
   LABEL qemu)
+target_include_directories(firmware_test PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # Counts every operator new in the process; its own binary so nothing else is counted.
 moodcam_test(frame_loop_alloc_test
   SOURCES firmware/frame_loop_alloc_test.cpp
-  LIBS moodcam_alloc_counter moodcam_firmware
+  LIBS moodcam_alloc_counter moodcam_firmware ${OpenCV_LIBS}
   LABEL qemu)
+target_include_directories(frame_loop_alloc_test PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # The transform end to end on the demo clip (firmware binary + landmark stage on its output).
 if(MOODCAM_RELEASE_HOST_TESTS)

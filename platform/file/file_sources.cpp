@@ -3,6 +3,7 @@
 
 #include "core/base/color_convert.hpp"
 #include "platform/file/file_names.hpp"
+#include "platform/file/frame_fitter.hpp"
 #include "platform/file/image_header.hpp"
 #include "platform/file/output_file.hpp"
 
@@ -70,11 +71,12 @@ ImageView viewOf(cv::Mat &m)
 	return v;
 }
 
-// Shared tail of every file source: bring a decoded frame to dst's size (as `mode` says) and format.
-class FrameFitter
+// Shared tail of every file source: a decoded frame of grey, BGR or BGRA pixels to dst's size
+// (as input.fit says) and format.
+class DecodedFitter
 {
 public:
-	explicit FrameFitter(FrameFit mode) : mode_(mode) {}
+	explicit DecodedFitter(FrameFit mode) : fitter_(mode) {}
 
 	bool fit(cv::Mat &decoded, const ImageView &dst, ErrorText &error, const std::string &name) noexcept
 	{
@@ -89,13 +91,9 @@ public:
 				cv::cvtColor(decoded, bgr_, decoded.channels() == 1 ? cv::COLOR_GRAY2BGR : cv::COLOR_BGRA2BGR);
 				src = &bgr_;
 			}
-			if (src->cols != dst.width || src->rows != dst.height) {
-				scale(*src, dst.width, dst.height);
-				src = &resized_;
-			}
-			if (!convertImage(viewOf(*src), dst)) {
-				error.set("input '%s': cannot convert %dx%d frame to %s", name.c_str(), src->cols, src->rows,
-					  pixelFormatName(dst.format));
+			if (!fitter_.fit(viewOf(*src), dst)) {
+				error.set("input '%s': cannot bring a %dx%d frame to %dx%d %s", name.c_str(), src->cols, src->rows,
+					  dst.width, dst.height, pixelFormatName(dst.format));
 				return false;
 			}
 		} catch (const std::exception &e) {
@@ -106,38 +104,8 @@ public:
 	}
 
 private:
-	// src to w × h into resized_, keeping its proportions unless told to stretch.
-	void scale(const cv::Mat &src, int w, int h)
-	{
-		// Which of the two is wider, compared without rounding: src.cols / src.rows against w / h.
-		const std::int64_t across = std::int64_t { src.cols } * h, down = std::int64_t { src.rows } * w;
-		if (mode_ == FrameFit::Stretch || across == down) {
-			cv::resize(src, resized_, cv::Size(w, h), 0, 0, cv::INTER_AREA);
-			return;
-		}
-		if (mode_ == FrameFit::Crop) { // the middle of src with the frame's proportions, scaled to fill it
-			cv::Rect roi(0, 0, src.cols, src.rows);
-			if (across > down)
-				roi.width = static_cast<int>(down / h), roi.x = (src.cols - roi.width) / 2;
-			else
-				roi.height = static_cast<int>(across / w), roi.y = (src.rows - roi.height) / 2;
-			cv::resize(src(roi), resized_, cv::Size(w, h), 0, 0, cv::INTER_AREA);
-			return;
-		}
-		// Letterbox: all of src, scaled to fit, centred on black.
-		cv::Size inner(w, h);
-		if (across > down)
-			inner.height = std::max(1, static_cast<int>(std::int64_t { src.rows } * w / src.cols));
-		else
-			inner.width = std::max(1, static_cast<int>(std::int64_t { src.cols } * h / src.rows));
-		resized_.create(h, w, CV_8UC3);
-		resized_.setTo(cv::Scalar::all(0));
-		cv::Mat into = resized_(cv::Rect((w - inner.width) / 2, (h - inner.height) / 2, inner.width, inner.height));
-		cv::resize(src, into, inner, 0, 0, cv::INTER_AREA);
-	}
-
-	FrameFit mode_;
-	cv::Mat bgr_, resized_;
+	FrameFitter fitter_;
+	cv::Mat bgr_;
 };
 
 // cv::VideoCapture::read, with OpenCV's exceptions turned into a failed read.
@@ -181,7 +149,7 @@ protected:
 	FileSourceOptions options_;
 	SourceInfo info_;
 	ErrorText error_;
-	FrameFitter fitter_;
+	DecodedFitter fitter_;
 	std::int64_t delivered_ = 0;
 };
 

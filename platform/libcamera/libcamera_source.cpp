@@ -17,6 +17,10 @@ namespace moodcam {
 
 using namespace libcamera;
 
+namespace {
+constexpr unsigned kMaxSide = 8192;
+}
+
 struct LibcameraSource::Impl {
 	LibcameraSettings settings;
 	SourceInfo info;
@@ -118,11 +122,14 @@ Status LibcameraSource::open()
 	sc.pixelFormat = formats::NV12;
 	sc.size = Size(static_cast<unsigned>(s.width), static_cast<unsigned>(s.height));
 	sc.bufferCount = static_cast<unsigned>(s.bufferCount);
+	// validate() may adjust the size to the nearest the camera gives; that size is kept, and the
+	// pipeline fits it to the asked one (input.fit).
 	const CameraConfiguration::Status v = m.config->validate();
-	if (v == CameraConfiguration::Invalid || sc.pixelFormat != formats::NV12 || sc.size.width != static_cast<unsigned>(s.width) ||
-	    sc.size.height != static_cast<unsigned>(s.height))
+	if (v == CameraConfiguration::Invalid || sc.pixelFormat != formats::NV12 || sc.size.width == 0 || sc.size.height == 0 ||
+	    sc.size.width > kMaxSide || sc.size.height > kMaxSide || sc.size.width % 2 != 0 || sc.size.height % 2 != 0)
 		return invalidArgument(name + ": cannot give " + std::to_string(s.width) + "x" + std::to_string(s.height) +
 				       " NV12 (it offers " + sc.toString() + ")");
+	const int width = static_cast<int>(sc.size.width), height = static_cast<int>(sc.size.height);
 	if (m.camera->configure(m.config.get()) < 0)
 		return unavailable(name + ": configure failed");
 	m.stream = sc.stream();
@@ -154,10 +161,10 @@ Status LibcameraSource::open()
 		}
 		ImageView view;
 		view.format = PixelFormat::Nv12;
-		view.width = s.width;
-		view.height = s.height;
+		view.width = width;
+		view.height = height;
 		view.planes[0] = base[0];
-		view.planes[1] = planes.size() > 1 ? base[1] : base[0] + static_cast<std::size_t>(m.stride) * s.height;
+		view.planes[1] = planes.size() > 1 ? base[1] : base[0] + static_cast<std::size_t>(m.stride) * height;
 		view.strides[0] = view.strides[1] = m.stride;
 		m.views[buffer.get()] = view;
 
@@ -179,12 +186,12 @@ Status LibcameraSource::open()
 	for (std::unique_ptr<Request> &r : m.requests)
 		m.camera->queueRequest(r.get());
 
-	m.info = { s.width,
-		   s.height,
+	m.info = { width,
+		   height,
 		   s.fps,
 		   true,
 		   -1,
-		   "libcamera " + name + " " + std::to_string(s.width) + "x" + std::to_string(s.height) + " NV12 @" +
+		   "libcamera " + name + " " + std::to_string(width) + "x" + std::to_string(height) + " NV12 @" +
 			   std::to_string(static_cast<int>(s.fps)) + " fps" };
 	return {};
 }

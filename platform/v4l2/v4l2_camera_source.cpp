@@ -57,6 +57,29 @@ struct DriverAnswer {
 	v4l2_pix_format given;
 };
 
+// Of the sizes S_FMT proposed in a wanted format, the one to fit to width x height: the smallest
+// that covers it, so nothing is scaled up, or else the largest. Null when none is usable.
+const DriverAnswer *nearestAnswer(const std::vector<DriverAnswer> &answers, int width, int height) noexcept
+{
+	const DriverAnswer *best = nullptr;
+	bool bestCovers = false;
+	std::int64_t bestArea = 0;
+	for (const DriverAnswer &a : answers) {
+		const int w = static_cast<int>(a.given.width), h = static_cast<int>(a.given.height);
+		if (a.given.pixelformat != a.asked || w <= 0 || h <= 0 || w > kMaxSide || h > kMaxSide ||
+		    (a.asked == V4L2_PIX_FMT_YUYV && w % 2 != 0))
+			continue;
+		const bool covers = w >= width && h >= height;
+		const std::int64_t area = std::int64_t { w } * h;
+		if (!best || (covers && !bestCovers) || (covers == bestCovers && (covers ? area < bestArea : area > bestArea))) {
+			best = &a;
+			bestCovers = covers;
+			bestArea = area;
+		}
+	}
+	return best;
+}
+
 // "640x480 YUYV, 1280x720 MJPG, 320x240 to 1920x1080 GREY, H264": the sizes from ENUM_FRAMESIZES,
 // or, where the driver cannot list them, the size its S_FMT answer proposed.
 std::string offeredFormatsText(V4l2Io &io, int fd, const std::vector<std::uint32_t> &fourccs, const std::vector<DriverAnswer> &answers)
@@ -211,7 +234,7 @@ Status V4l2CameraSource::start()
 	MOODCAM_TRY(mapBuffers());
 	if (isMjpeg(fourcc_)) {
 		mjpeg_ = std::make_unique<MjpegDecoder>();
-		mjpeg_->decoded.create(wantHeight_, wantWidth_, CV_8UC3);
+		mjpeg_->decoded.create(height_, width_, CV_8UC3);
 	}
 
 	int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
@@ -223,8 +246,8 @@ Status V4l2CameraSource::start()
 	streaming_ = true;
 
 	info_ = {};
-	info_.width = wantWidth_;
-	info_.height = wantHeight_;
+	info_.width = width_;
+	info_.height = height_;
 	info_.fps = fps_;
 	info_.live = true;
 	info_.frameCount = -1;
@@ -232,7 +255,7 @@ Status V4l2CameraSource::start()
 	std::string description = "v4l2 camera '";
 	description += path_;
 	description += "' ";
-	description += sizeText(wantWidth_, wantHeight_);
+	description += sizeText(width_, height_);
 	description += ' ';
 	description += fourccText(fourcc_);
 	description += " @";
@@ -263,49 +286,69 @@ Status V4l2CameraSource::negotiateFormat()
 		offered.push_back(desc.pixelformat);
 	}
 
-	// S_FMT is the driver's final word on a size, so each wanted format is tried in turn; what it
-	// answered instead is kept for the message.
+	// S_FMT is the driver's final word on a size, so each wanted format is tried in turn at the
+	// asked size; what it answered instead is kept, for the nearest size and for the message.
 	std::vector<DriverAnswer> answers;
 	for (const std::uint32_t fourcc : kWantedFourccs) {
 		if (std::find(offered.begin(), offered.end(), fourcc) == offered.end())
 			continue;
-		v4l2_format format {};
-		format.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-		v4l2_pix_format &pix = format.fmt.pix;
-		pix.width = static_cast<std::uint32_t>(wantWidth_);
-		pix.height = static_cast<std::uint32_t>(wantHeight_);
-		pix.pixelformat = fourcc;
-		pix.field = V4L2_FIELD_NONE;
-		if (io_.ioctl(fd_.get(), VIDIOC_S_FMT, &format) < 0) {
-			const int error = errno;
-			return v4l2Status("VIDIOC_S_FMT", path_, error, error == EBUSY ? "is another program using it?" : "");
-		}
-		// S_FMT writes its answer over the request (pix and given are the same struct).
-		const v4l2_pix_format &given = format.fmt.pix;
-		if (given.pixelformat != fourcc || given.width != static_cast<std::uint32_t>(wantWidth_) ||
-		    given.height != static_cast<std::uint32_t>(wantHeight_)) {
-			answers.push_back({ fourcc, given });
-			continue;
-		}
-		if (fourcc == V4L2_PIX_FMT_YUYV) {
-			const std::size_t minStride = minStrideBytes(PixelFormat::Yuyv, wantWidth_, 0);
-			const std::size_t stride = given.bytesperline == 0 ? minStride : given.bytesperline;
-			const std::size_t needed = stride * static_cast<std::size_t>(wantHeight_);
-			// More than twice the frame is not padding but a driver that means some other layout.
-			if (stride < minStride || stride > 2 * minStride || given.sizeimage < needed)
-				return invalidArgument("camera '" + path_ + "' wants " + sizeText(wantWidth_, wantHeight_) +
-						       " YUYV frames of " + std::to_string(given.sizeimage) + " bytes with rows of " +
-						       std::to_string(given.bytesperline) + " bytes; such a frame is at least " +
-						       std::to_string(needed) + " bytes with rows of " + std::to_string(minStride) +
-						       " to " + std::to_string(2 * minStride));
-			stride_ = stride;
-			frameBytes_ = needed;
-		}
-		fourcc_ = fourcc;
-		return Status::ok();
+		v4l2_pix_format given {};
+		MOODCAM_TRY(setFormat(fourcc, static_cast<std::uint32_t>(wantWidth_), static_cast<std::uint32_t>(wantHeight_), given));
+		if (given.pixelformat == fourcc && given.width == static_cast<std::uint32_t>(wantWidth_) &&
+		    given.height == static_cast<std::uint32_t>(wantHeight_))
+			return takeFormat(fourcc, given);
+		answers.push_back({ fourcc, given });
+	}
+	// No wanted format at the asked size: take the size the driver proposed that is nearest, and
+	// the pipeline fits it to the asked one (input.fit).
+	if (const DriverAnswer *nearest = nearestAnswer(answers, wantWidth_, wantHeight_)) {
+		v4l2_pix_format given {};
+		MOODCAM_TRY(setFormat(nearest->asked, nearest->given.width, nearest->given.height, given));
+		if (given.pixelformat == nearest->asked && given.width == nearest->given.width && given.height == nearest->given.height)
+			return takeFormat(nearest->asked, given);
 	}
 	return invalidArgument("camera '" + path_ + "' cannot give " + sizeText(wantWidth_, wantHeight_) + " YUYV or MJPEG; it offers " +
 			       offeredFormatsText(io_, fd_.get(), offered, answers));
+}
+
+Status V4l2CameraSource::setFormat(std::uint32_t fourcc, std::uint32_t width, std::uint32_t height, v4l2_pix_format &given)
+{
+	v4l2_format format {};
+	format.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+	v4l2_pix_format &pix = format.fmt.pix;
+	pix.width = width;
+	pix.height = height;
+	pix.pixelformat = fourcc;
+	pix.field = V4L2_FIELD_NONE;
+	if (io_.ioctl(fd_.get(), VIDIOC_S_FMT, &format) < 0) {
+		const int error = errno;
+		return v4l2Status("VIDIOC_S_FMT", path_, error, error == EBUSY ? "is another program using it?" : "");
+	}
+	given = format.fmt.pix; // S_FMT writes its answer over the request
+	return Status::ok();
+}
+
+Status V4l2CameraSource::takeFormat(std::uint32_t fourcc, const v4l2_pix_format &given)
+{
+	const int width = static_cast<int>(given.width), height = static_cast<int>(given.height);
+	if (fourcc == V4L2_PIX_FMT_YUYV) {
+		const std::size_t minStride = minStrideBytes(PixelFormat::Yuyv, width, 0);
+		const std::size_t stride = given.bytesperline == 0 ? minStride : given.bytesperline;
+		const std::size_t needed = stride * static_cast<std::size_t>(height);
+		// More than twice the frame is not padding but a driver that means some other layout.
+		if (stride < minStride || stride > 2 * minStride || given.sizeimage < needed)
+			return invalidArgument("camera '" + path_ + "' wants " + sizeText(width, height) + " YUYV frames of " +
+					       std::to_string(given.sizeimage) + " bytes with rows of " +
+					       std::to_string(given.bytesperline) + " bytes; such a frame is at least " +
+					       std::to_string(needed) + " bytes with rows of " + std::to_string(minStride) + " to " +
+					       std::to_string(2 * minStride));
+		stride_ = stride;
+		frameBytes_ = needed;
+	}
+	fourcc_ = fourcc;
+	width_ = width;
+	height_ = height;
+	return Status::ok();
 }
 
 void V4l2CameraSource::setFrameRate()
@@ -358,7 +401,7 @@ Status V4l2CameraSource::mapBuffers()
 		}
 		if (fourcc_ == V4L2_PIX_FMT_YUYV && buffer.length < frameBytes_)
 			return invalidArgument("camera '" + path_ + "' buffer " + std::to_string(i) + " holds " +
-					       std::to_string(buffer.length) + " bytes; a " + sizeText(wantWidth_, wantHeight_) +
+					       std::to_string(buffer.length) + " bytes; a " + sizeText(width_, height_) +
 					       " YUYV frame needs " + std::to_string(frameBytes_));
 		// Read-only: frames are only ever read, and a capture queue needs no more.
 		void *data = io_.mmap(nullptr, buffer.length, PROT_READ, MAP_SHARED, fd_.get(), static_cast<off_t>(buffer.m.offset));
@@ -405,6 +448,7 @@ void V4l2CameraSource::close() noexcept
 	(void)fd_.reset();
 	mjpeg_.reset();
 	fourcc_ = 0;
+	width_ = height_ = 0;
 	stride_ = 0;
 	frameBytes_ = 0;
 	fps_ = 0.0;

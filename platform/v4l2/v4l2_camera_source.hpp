@@ -12,6 +12,8 @@
 #include <utility>
 #include <vector>
 
+struct v4l2_pix_format;
+
 namespace moodcam {
 
 class V4l2CameraSource final : public CameraSource
@@ -28,7 +30,8 @@ public:
 	V4l2CameraSource(const V4l2CameraSource &) = delete;
 	V4l2CameraSource &operator=(const V4l2CameraSource &) = delete;
 
-	// Checks the node is a streaming capture device, negotiates YUYV (else MJPEG) at the asked size,
+	// Checks the node is a streaming capture device, negotiates YUYV (else MJPEG) at the asked size
+	// (or, where it gives neither at that size, the nearest size it does give: info() says which),
 	// maps the buffers and starts streaming. Opening again closes the node first, and clears an
 	// earlier interrupt().
 	Status open() override;
@@ -93,6 +96,10 @@ private:
 
 	Status start();
 	Status negotiateFormat();
+	// S_FMT of fourcc at width x height; given is the driver's answer.
+	Status setFormat(std::uint32_t fourcc, std::uint32_t width, std::uint32_t height, v4l2_pix_format &given);
+	// Settles on a format the driver answered with: its size, and a YUYV layout we can read.
+	Status takeFormat(std::uint32_t fourcc, const v4l2_pix_format &given);
 	void setFrameRate();
 	Status mapBuffers();
 	// Converts buffer index (bytes of it in use) into dst; false with error_ set.
@@ -110,6 +117,8 @@ private:
 	bool buffersRequested_ = false;
 	bool streaming_ = false;
 	std::uint32_t fourcc_ = 0;
+	int width_ = 0; // the size the driver settled on: the asked one, or the nearest it gives
+	int height_ = 0;
 	std::size_t stride_ = 0; // YUYV bytes per row as the driver lays them out
 	std::size_t frameBytes_ = 0; // YUYV: bytes a whole frame needs in a buffer
 	double fps_ = 0.0; // the rate the camera runs at, as far as it says

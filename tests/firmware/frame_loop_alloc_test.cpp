@@ -1,5 +1,6 @@
 // Zero heap allocations per frame in steady state: every operator new in the process is counted
 // while the loop moves frames 100..1300 through a stage, from a fake camera to a sink.
+#include "firmware/fitted_source.hpp"
 #include "firmware/frame_loop.hpp"
 
 #include "platform/api/clock.hpp"
@@ -8,6 +9,9 @@
 #include "tests/support/alloc_counter.hpp"
 
 #include <gtest/gtest.h>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <atomic>
 #include <cstdlib>
@@ -67,33 +71,68 @@ public:
 	}
 };
 
+// Runs camera through the loop past the measured frames; the allocations made during them.
+long allocationsWhileRunning(CameraSource &camera, Clock &clock, bool live, std::int64_t &writes)
+{
+	EXPECT_TRUE(camera.open().isOk());
+	CountingSink sink;
+	Pipeline pipeline;
+	EXPECT_TRUE(pipeline.addStage(std::make_unique<InvertStage>()).isOk());
+	EXPECT_TRUE(pipeline.configure({}).isOk());
+	FrameLoop loop(camera, pipeline, sink, clock);
+	sink.loop = &loop;
+	FrameLoopSettings settings;
+	settings.dropWhenBehind = live;
+	EXPECT_TRUE(loop.configure(settings).isOk());
+	EXPECT_TRUE(loop.run().isOk());
+	writes = sink.writes();
+	return sink.allocationsDuringMeasuredFrames();
+}
+
+FakeCameraScript fastScript(int width, int height, bool live)
+{
+	FakeCameraScript script;
+	script.width = width;
+	script.height = height;
+	script.live = live;
+	script.fps = 2000; // live, but fast enough to keep the test short
+	script.frames = -1; // the sink stops the loop after the measured frames
+	return script;
+}
+
 } // namespace
 
 TEST(FrameLoopAllocations, NonePerFrameAfterWarmUp)
 {
 	for (bool live : { false, true }) {
 		SteadyClock clock;
-		FakeCameraScript script;
-		script.width = 160;
-		script.height = 120;
-		script.live = live;
-		script.fps = 2000; // live, but fast enough to keep the test short
-		script.frames = -1; // the sink stops the loop after the measured frames
-		FakeCamera camera(script, &clock);
-		ASSERT_TRUE(camera.open().isOk());
-		CountingSink sink;
-		Pipeline pipeline;
-		ASSERT_TRUE(pipeline.addStage(std::make_unique<InvertStage>()).isOk());
-		ASSERT_TRUE(pipeline.configure({}).isOk());
-		FrameLoop loop(camera, pipeline, sink, clock);
-		sink.loop = &loop;
-		FrameLoopSettings settings;
-		settings.dropWhenBehind = live;
-		ASSERT_TRUE(loop.configure(settings).isOk());
-		ASSERT_TRUE(loop.run().isOk());
-		ASSERT_GT(sink.writes(), kWarmUp + kMeasured) << "live=" << live;
-		EXPECT_EQ(sink.allocationsDuringMeasuredFrames(), 0) << "live=" << live;
+		FakeCamera camera(fastScript(160, 120, live), &clock);
+		std::int64_t writes = 0;
+		EXPECT_EQ(allocationsWhileRunning(camera, clock, live, writes), 0) << "live=" << live;
+		ASSERT_GT(writes, kWarmUp + kMeasured) << "live=" << live;
 	}
+}
+
+TEST(FrameLoopAllocations, ACameraOfAnotherSizeAddsOnlyOpenCvsScaling)
+{
+	// A 2:1 camera cropped to the loop's 4:3. cv::resize builds its tables on every call, and that
+	// is all the fitting may allocate: the frames it scales through are kept.
+	cv::setNumThreads(0); // the same count of allocations per call on any machine
+	const cv::Mat camera(100, 200, CV_8UC3, cv::Scalar::all(7));
+	cv::Mat scaled(120, 160, CV_8UC3);
+	const long before = test::allocationCount();
+	for (int i = 0; i < 10; ++i)
+		cv::resize(camera(cv::Rect(33, 0, 133, 100)), scaled, scaled.size(), 0, 0, cv::INTER_AREA);
+	const long perResize = (test::allocationCount() - before) / 10;
+
+	SteadyClock clock;
+	FittedSource fitted(std::make_unique<FakeCamera>(fastScript(200, 100, false), &clock), 160, 120, FrameFit::Crop);
+	std::int64_t writes = 0;
+	const long allocations = allocationsWhileRunning(fitted, clock, false, writes);
+	ASSERT_GT(writes, kWarmUp + kMeasured);
+	EXPECT_TRUE(fitted.fitting());
+	EXPECT_LE(allocations, perResize * (kMeasured + 4)) << perResize << " per cv::resize";
+	cv::setNumThreads(-1);
 }
 
 TEST(FrameLoopAllocations, TheCounterSeesAllocations)

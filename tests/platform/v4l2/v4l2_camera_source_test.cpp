@@ -623,18 +623,41 @@ TEST(V4l2CameraSource, FallsBackToMjpegWhenYuyvCannotGiveTheSize)
 	EXPECT_EQ(camera.deviceFourcc(), V4L2_PIX_FMT_MJPEG);
 }
 
-TEST(V4l2CameraSource, RefusesWithWhatTheCameraOffers)
+TEST(V4l2CameraSource, TakesTheNearestSizeWhenTheAskedOneIsNotOffered)
 {
+	// A 4:3 webcam asked for 720p: it gives its own size, and info() says so (the pipeline fits it).
 	FakeCaptureKernel kernel;
 	kernel.formats = { { V4L2_PIX_FMT_YUYV, { { 640, 480 } }, false } };
+	std::vector<std::uint8_t> pattern = yuyvPattern(640, 480, 1280, 4);
+	kernel.frames = { frameOf(pattern) };
 	V4l2CameraSource camera("/dev/video0", 1280, 720, 30.0, kernel);
 	const Status st = camera.open();
-	ASSERT_FALSE(st.isOk());
-	EXPECT_EQ(st.code(), StatusCode::InvalidArgument);
-	EXPECT_EQ(st.message(), "camera '/dev/video0' cannot give 1280x720 YUYV or MJPEG; it offers 640x480 YUYV");
-	EXPECT_TRUE(kernel.reqbufsCounts.empty());
-	EXPECT_EQ(kernel.openFds(), 0u);
-	EXPECT_FALSE(camera.isOpen());
+	ASSERT_TRUE(st.isOk()) << st.message();
+	ASSERT_EQ(kernel.setFormats.size(), 2u); // the asked size, then the one the driver proposed
+	EXPECT_EQ(kernel.setFormats[0].fmt.pix.width, 1280u);
+	EXPECT_EQ(kernel.setFormats[1].fmt.pix.width, 640u);
+	EXPECT_EQ(kernel.setFormats[1].fmt.pix.height, 480u);
+	EXPECT_EQ(camera.info().width, 640);
+	EXPECT_EQ(camera.info().height, 480);
+	EXPECT_EQ(camera.info().description, "v4l2 camera '/dev/video0' 640x480 YUYV @30 fps");
+	OwnedImage bgr(PixelFormat::Bgr888, 640, 480);
+	ASSERT_EQ(camera.read(bgr.view()), ReadResult::Frame) << camera.lastError();
+	EXPECT_EQ(bgr.bytes(), bgrFromYuyv(pattern, 640, 480, 1280).bytes());
+}
+
+TEST(V4l2CameraSource, PrefersANearestSizeThatCoversTheAskedOne)
+{
+	// YUYV offers only less than asked; MJPEG offers more: the larger is taken, so nothing is scaled up.
+	FakeCaptureKernel kernel;
+	kernel.formats = { { V4L2_PIX_FMT_YUYV, { { 640, 480 } }, false }, { V4L2_PIX_FMT_MJPEG, { { 1280, 960 }, { 640, 480 } }, false } };
+	V4l2CameraSource camera("/dev/video0", 1280, 720, 30.0, kernel);
+	const Status st = camera.open();
+	ASSERT_TRUE(st.isOk()) << st.message();
+	EXPECT_EQ(camera.deviceFourcc(), V4L2_PIX_FMT_MJPEG);
+	EXPECT_EQ(camera.info().width, 1280);
+	EXPECT_EQ(camera.info().height, 960);
+	ASSERT_EQ(kernel.setFormats.size(), 3u);
+	EXPECT_EQ(kernel.setFormats[2].fmt.pix.pixelformat, V4L2_PIX_FMT_MJPEG);
 }
 
 TEST(V4l2CameraSource, RefusesWhenNeitherFormatExists)
@@ -653,28 +676,33 @@ TEST(V4l2CameraSource, RefusesWhenNeitherFormatExists)
 	EXPECT_EQ(kernel.openFds(), 0u);
 }
 
-TEST(V4l2CameraSource, RefusesADriverAdjustedSize)
+TEST(V4l2CameraSource, TakesADriverAdjustedSize)
 {
 	FakeCaptureKernel kernel;
 	kernel.forcedSize = { 1280, 736 };
 	V4l2CameraSource camera("/dev/video0", 1280, 720, 30.0, kernel);
 	const Status st = camera.open();
-	ASSERT_FALSE(st.isOk());
-	EXPECT_TRUE(contains(st.message(), "camera '/dev/video0' cannot give 1280x720 YUYV or MJPEG; it offers ")) << st.message();
-	EXPECT_EQ(kernel.setFormats.size(), 2u); // YUYV, then MJPEG
-	EXPECT_TRUE(kernel.reqbufsCounts.empty());
-	EXPECT_EQ(kernel.openFds(), 0u);
+	ASSERT_TRUE(st.isOk()) << st.message();
+	EXPECT_EQ(kernel.setFormats.size(), 3u); // YUYV, MJPEG, then YUYV at the driver's size
+	EXPECT_EQ(camera.deviceFourcc(), V4L2_PIX_FMT_YUYV);
+	EXPECT_EQ(camera.info().height, 736);
 }
 
-TEST(V4l2CameraSource, OffersTheDriversSuggestionWhenItCannotListSizes)
+TEST(V4l2CameraSource, RefusesSizesItCannotUseWithWhatTheCameraOffers)
 {
+	// Past the largest side, and where the driver cannot list its sizes: the message has its proposals.
 	FakeCaptureKernel kernel;
 	kernel.canListSizes = false;
+	kernel.forcedSize = { 9000, 9000 };
 	kernel.formats = { { V4L2_PIX_FMT_YUYV, { { 640, 480 } }, false }, { V4L2_PIX_FMT_H264, { { 1280, 720 } }, false } };
 	V4l2CameraSource camera("/dev/video0", 1280, 720, 30.0, kernel);
 	const Status st = camera.open();
 	ASSERT_FALSE(st.isOk());
-	EXPECT_EQ(st.message(), "camera '/dev/video0' cannot give 1280x720 YUYV or MJPEG; it offers 640x480 YUYV, H264");
+	EXPECT_EQ(st.code(), StatusCode::InvalidArgument);
+	EXPECT_EQ(st.message(), "camera '/dev/video0' cannot give 1280x720 YUYV or MJPEG; it offers 9000x9000 YUYV, H264");
+	EXPECT_TRUE(kernel.reqbufsCounts.empty());
+	EXPECT_EQ(kernel.openFds(), 0u);
+	EXPECT_FALSE(camera.isOpen());
 }
 
 TEST(V4l2CameraSource, NamesAMissingDevice)
