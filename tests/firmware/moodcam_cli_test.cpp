@@ -331,6 +331,32 @@ TEST(MoodcamCli, AFailedOrStoppedRunKeepsTheExistingOutput)
 	}
 }
 
+TEST(MoodcamCli, SigtermEndsEveryPhaseOfStartUpWithinASecond)
+{
+	// The whole pipeline where its models are built (loading them is the longest set-up), stopped
+	// at points from process start to frames flowing. Before the handlers are in (the first tens
+	// of ms) the default action ends it, and nothing was opened yet.
+	const char *wrapper = std::getenv("MOODCAM_EXEC_WRAPPER");
+	const long limitMs = wrapper && *wrapper ? 3000 : 1000;
+	TempDir dir;
+	std::vector<std::string> args { binPath("moodcam"), "--config", kShippedConfig, "--input",	"test-pattern",
+					"--size",	    "320x240",	"--output",	dir / "out.mp4" };
+	if (std::filesystem::exists(MOODCAM_MODEL_DIR "/expression_maps.mcm"))
+		args.insert(args.end(), { "--model-dir", MOODCAM_MODEL_DIR, "--expression", "happy" });
+	for (int delayMs : { 0, 30, 100, 200, 400, 700, 1200 }) {
+		SCOPED_TRACE("stopped after " + std::to_string(delayMs) + " ms");
+		Child child(args, dir / "o.txt", dir / "e.txt");
+		std::this_thread::sleep_for(std::chrono::milliseconds(delayMs));
+		const auto sent = std::chrono::steady_clock::now();
+		child.signal(SIGTERM);
+		ProcessResult r;
+		ASSERT_TRUE(child.wait(std::chrono::seconds(10), r)) << "still running 10 s after SIGTERM";
+		const auto stopMs = std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - sent).count();
+		EXPECT_LT(stopMs, limitMs) << r.err;
+		EXPECT_TRUE(r.exitCode == 0 || r.signal == SIGTERM) << r.exitCode << ", signal " << r.signal << ": " << r.err;
+	}
+}
+
 TEST(MoodcamCli, ASecondInstanceOnTheSameOutputIsRefused)
 {
 	TempDir dir;
