@@ -26,6 +26,15 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Less than 1 MiB left for us on the device that holds file: what a video writer's silent failure
+// usually means.
+bool onAFullDevice(const std::string &file)
+{
+	struct statvfs fsStat {};
+	const std::string folder = fs::path(file).parent_path().string();
+	return ::statvfs(folder.empty() ? "." : folder.c_str(), &fsStat) == 0 && fsStat.f_bavail * fsStat.f_frsize < (1u << 20);
+}
+
 // The folder files will be written into must exist and take a file. The probe is a new file of
 // a name no one can have planted (mkstemp: O_EXCL), removed again.
 Status checkWritableFolder(const std::string &what, const std::string &path, const fs::path &folder)
@@ -91,10 +100,9 @@ public:
 			opened = false;
 		}
 		if (!opened) {
-			const std::string folder = fs::path(file_.tempPath()).parent_path().string();
+			const bool full = onAFullDevice(file_.tempPath());
 			file_.abandon();
-			struct statvfs fsStat {};
-			if (::statvfs(folder.c_str(), &fsStat) == 0 && fsStat.f_bavail * fsStat.f_frsize < (1u << 20))
+			if (full)
 				return ioError("output '" + path_ + "': no space left on the device");
 			return ioError("output '" + path_ + "': cannot open a '" + fourcc_ +
 				       "' video writer (unknown container or codec?)");
@@ -160,9 +168,11 @@ private:
 		// VideoWriter reports no write errors: read the finished file's frame count back instead.
 		const std::string &written = file_.tempPath();
 		std::error_code ec;
+		// The writer says nothing of why; a device with no room left is the usual cause.
+		const char *why = onAFullDevice(written) ? " (no space left on the device)" : " (write error?)";
 		if (fs::file_size(written, ec) == 0 || ec)
-			return ioError("output '" + path_ + "': video is empty after writing " + std::to_string(written_) +
-				       " frames (disk full?)");
+			return ioError("output '" + path_ + "': video is empty after writing " + std::to_string(written_) + " frames" +
+				       why);
 		std::int64_t stored = -1;
 		try {
 			cv::VideoCapture check(written, cv::CAP_FFMPEG);
@@ -172,11 +182,11 @@ private:
 			stored = -1;
 		}
 		if (stored < 0)
-			return ioError("output '" + path_ + "': the finished video cannot be read back (disk full or write error?)");
+			return ioError("output '" + path_ + "': the finished video cannot be read back" + why);
 		// One frame of slack: containers without a stored count (.mkv) estimate it from the duration.
 		if (stored + 1 < written_)
 			return ioError("output '" + path_ + "': the video holds " + std::to_string(stored) + " of " +
-				       std::to_string(written_) + " frames written (disk full or write error?)");
+				       std::to_string(written_) + " frames written" + why);
 		return Status::ok();
 	}
 

@@ -9,9 +9,15 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
+#include <fcntl.h>
+#include <sys/mount.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <csignal>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -355,6 +361,94 @@ TEST(MoodcamCli, SigtermEndsEveryPhaseOfStartUpWithinASecond)
 		EXPECT_LT(stopMs, limitMs) << r.err;
 		EXPECT_TRUE(r.exitCode == 0 || r.signal == SIGTERM) << r.exitCode << ", signal " << r.signal << ": " << r.err;
 	}
+}
+
+// A small tmpfs of its own, unmounted again whatever the test does; needs CAP_SYS_ADMIN.
+struct SmallDevice {
+	explicit SmallDevice(const std::string &at, const char *options) : path(at)
+	{
+		std::filesystem::create_directories(at);
+		mounted = ::mount("moodcam-test", at.c_str(), "tmpfs", 0, options) == 0;
+		why = mounted ? "" : std::string(std::strerror(errno));
+	}
+	~SmallDevice()
+	{
+		if (mounted)
+			::umount2(path.c_str(), MNT_DETACH);
+	}
+	bool remountReadOnly() { return ::mount(nullptr, path.c_str(), nullptr, MS_REMOUNT | MS_RDONLY, nullptr) == 0; }
+	// Writes a file until the device refuses more.
+	void fill(const std::string &name) const
+	{
+		const int fd = ::open((path + "/" + name).c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+		ASSERT_GE(fd, 0);
+		const std::vector<char> block(4096, 'x');
+		while (::write(fd, block.data(), block.size()) > 0) {
+		}
+		::close(fd);
+	}
+	std::string path, why;
+	bool mounted = false;
+};
+
+std::vector<std::string> leftoversIn(const std::string &folder)
+{
+	std::vector<std::string> names;
+	for (const auto &entry : std::filesystem::directory_iterator(folder))
+		if (entry.path().filename().string().find(".moodcam-") != std::string::npos &&
+		    entry.path().filename().string().find("-lock") == std::string::npos)
+			names.push_back(entry.path().filename().string());
+	return names;
+}
+
+TEST(MoodcamCli, AFullOrReadOnlyDeviceIsNamedAndTheExistingOutputKept)
+{
+	TempDir dir;
+	SmallDevice device(dir / "small", "size=512k,mode=0755");
+	if (!device.mounted)
+		GTEST_SKIP() << "cannot mount a tmpfs here (" << device.why << "); needs root with CAP_SYS_ADMIN";
+	const std::string out = device.path + "/out.mp4";
+	ASSERT_EQ(runMoodcam({ "--input", "test-pattern", "--size", "64x48", "--frames", "10", "--output", out }).exitCode, 0);
+	const std::string before = readFile(out);
+	ASSERT_FALSE(before.empty());
+
+	// No room at open, and no room part way (PNG frames): each says so, and nothing is left over.
+	device.fill("fill");
+	expectOneLineError(runMoodcam({ "--input", "test-pattern", "--size", "320x240", "--frames", "200", "--output", out }), 4,
+			   "output '" + out + "': no space left on the device");
+	const ProcessResult frames =
+		runMoodcam({ "--input", "test-pattern", "--size", "320x240", "--frames", "20", "--output", device.path + "/f_%03d.png" });
+	EXPECT_NE(frames.exitCode, 0);
+	EXPECT_NE(frames.err.find("no space left on the device"), std::string::npos) << frames.err;
+	EXPECT_EQ(readFile(out), before);
+	EXPECT_EQ(leftoversIn(device.path), std::vector<std::string> {});
+
+	// Room for the open but not for the whole video: the run fails naming the cause, the old one stays.
+	std::filesystem::remove(device.path + "/fill");
+	const std::filesystem::space_info space = std::filesystem::space(device.path);
+	{
+		const int fd = ::open((device.path + "/fill").c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
+		ASSERT_GE(fd, 0);
+		ASSERT_EQ(::ftruncate(fd, 0), 0);
+		const std::vector<char> block(4096, 'x');
+		for (std::uintmax_t left = space.available; left > (300u << 10); left -= block.size())
+			ASSERT_GT(::write(fd, block.data(), block.size()), 0);
+		::close(fd);
+	}
+	const ProcessResult partway = runMoodcam({ "--input", "test-pattern", "--size", "320x240", "--frames", "300", "--output", out });
+	EXPECT_NE(partway.exitCode, 0);
+	EXPECT_NE(partway.err.find("moodcam: running"), std::string::npos) << "it should fail part way, not at open: " << partway.err;
+	EXPECT_NE(partway.err.find("no space left on the device"), std::string::npos) << partway.err;
+	EXPECT_EQ(readFile(out), before);
+	EXPECT_EQ(leftoversIn(device.path), std::vector<std::string> {});
+
+	ASSERT_TRUE(device.remountReadOnly()) << std::strerror(errno);
+	expectOneLineError(runMoodcam({ "--input", "test-pattern", "--size", "64x48", "--frames", "5", "--output", out }), 4,
+			   "read-only file system");
+	expectOneLineError(runMoodcam({ "--input", "test-pattern", "--size", "64x48", "--frames", "5", "--output", "null", "--trace",
+					device.path + "/t.csv" }),
+			   4, "read-only file system");
+	EXPECT_EQ(readFile(out), before);
 }
 
 TEST(MoodcamCli, ASecondInstanceOnTheSameOutputIsRefused)
