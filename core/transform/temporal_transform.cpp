@@ -1,6 +1,7 @@
 // Eq. 6: the confidence-weighted window of mapped expressions, pulled to the tracked lips.
 #include "core/transform/temporal_transform.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -48,14 +49,15 @@ Status TemporalTransform::configure(const LipBasis &basis, const TemporalSetting
 }
 
 fit::BoxQpResult TemporalTransform::solve(const ExpressionVector &blended, const ExpressionVector &tracked,
-					  const ExpressionVector &previousCorrection, ExpressionVector &out,
-					  const Eigen::Vector2f &opening) const noexcept
+					  const ExpressionVector &previousCorrection, ExpressionVector &out, const Eigen::Vector2f &opening,
+					  float upper) const noexcept
 {
 	using Vec = Eigen::Matrix<double, fit::kNumExpressions, 1>;
 	const double beta = settings_.correctionSmoothing;
 	const Vec g = (1.0 + beta) * blended.cast<double>() + beta * previousCorrection.cast<double>() +
 		      settings_.lipWeight * (btb_ * tracked.cast<double>() + (openings_.transpose() * opening).cast<double>());
-	Vec lo = Vec::Zero(), hi = Vec::Ones(), x = out.cast<double>();
+	Vec lo = Vec::Zero(), hi = Vec::Constant(std::isfinite(upper) ? std::max(1.0, static_cast<double>(upper)) : 1.0);
+	Vec x = out.cast<double>();
 	for (int j = 0; j < fit::kNumExpressions; ++j)
 		if (settings_.followSource[j])
 			lo(j) = hi(j) = std::clamp(static_cast<double>(tracked(j)), 0.0, 1.0);
@@ -65,12 +67,12 @@ fit::BoxQpResult TemporalTransform::solve(const ExpressionVector &blended, const
 }
 
 bool TemporalTransform::push(const ExpressionVector &tracked, const ExpressionVector &mapped, float confidence, ExpressionVector &out,
-			     ExpressionVector &source, const Eigen::Vector2f &opening) noexcept
+			     ExpressionVector &source, const Eigen::Vector2f &opening, float upper) noexcept
 {
 	constexpr int ring = 2 * kMaxWindowRadius + 1;
 	const int k = settings_.windowRadius, t = count_;
 	ring_[t % ring] = { tracked, mapped, std::isfinite(confidence) ? std::max(confidence, 0.0f) : 0.0f,
-			    opening.allFinite() ? opening : Eigen::Vector2f::Zero() };
+			    opening.allFinite() ? opening : Eigen::Vector2f::Zero(), upper };
 	++count_;
 	const int centre = t - k;
 	if (centre < 0)
@@ -90,7 +92,7 @@ bool TemporalTransform::push(const ExpressionVector &tracked, const ExpressionVe
 	const Entry &c = ring_[centre % ring];
 	source = c.tracked;
 	out = last_;
-	solve(blended, c.tracked, correction_, out, c.opening);
+	solve(blended, c.tracked, correction_, out, c.opening, c.upper);
 	last_ = out;
 	correction_ = out - blended;
 	return true;

@@ -70,13 +70,16 @@ public:
 
 	// Adds frame t: its tracked v, mapped v_g and confidence w. Once k more frames have come,
 	// writes v* of frame t − k into out (and that frame's tracked v into source) and returns true.
-	// opening: o of that frame (cm, inner and outer; zero keeps the user's openings).
+	// opening: o of that frame (cm, inner and outer; zero keeps the user's openings). upper: the
+	// box's upper bound for that frame's weights (at least 1; a target taken past the maps' change
+	// needs more, TransformStageSettings::gain).
 	bool push(const ExpressionVector &tracked, const ExpressionVector &mapped, float confidence, ExpressionVector &out,
-		  ExpressionVector &source, const Eigen::Vector2f &opening = Eigen::Vector2f::Zero()) noexcept;
+		  ExpressionVector &source, const Eigen::Vector2f &opening = Eigen::Vector2f::Zero(), float upper = 1.0f) noexcept;
 	// The QP alone for one frame: blended target ṽ, tracked v → v*. Warm-starts from out.
 	// previousCorrection: c_{t−1} of the smoothing term (zero for a first frame).
 	fit::BoxQpResult solve(const ExpressionVector &blended, const ExpressionVector &tracked, const ExpressionVector &previousCorrection,
-			       ExpressionVector &out, const Eigen::Vector2f &opening = Eigen::Vector2f::Zero()) const noexcept;
+			       ExpressionVector &out, const Eigen::Vector2f &opening = Eigen::Vector2f::Zero(),
+			       float upper = 1.0f) const noexcept;
 	// B v: the inner and outer openings of v (cm, from the neutral's).
 	Eigen::Vector2f openings(const ExpressionVector &v) const noexcept { return openings_ * v; }
 
@@ -90,6 +93,7 @@ private:
 		ExpressionVector tracked, mapped;
 		float weight = 0.0f;
 		Eigen::Vector2f opening = Eigen::Vector2f::Zero();
+		float upper = 1.0f;
 	};
 	// In double: α = 1000 makes H stiff enough that float rounding stalls the last Newton steps.
 	using Mat = Eigen::Matrix<double, fit::kNumExpressions, fit::kNumExpressions>;

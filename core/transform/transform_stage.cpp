@@ -17,6 +17,10 @@ Status TransformStage::configure(const PipelineSettings &settings)
 		return s;
 	if (!(settings.intensity >= 0.0f && settings.intensity <= 1.0f))
 		return invalidArgument("transform intensity " + std::to_string(settings.intensity) + " is outside 0..1");
+	for (int e = 0; e < kNumTargetExpressions; ++e)
+		if (!(settings_.gain[e] >= 1.0f && settings_.gain[e] <= kMaxGain))
+			return invalidArgument(std::string("transform gain for '") + expressionName(static_cast<Expression>(e)) + "' is " +
+					       std::to_string(settings_.gain[e]) + ", outside 1.." + std::to_string(kMaxGain));
 	if (!(settings_.transitionMs >= 0.0) || settings.fps <= 0.0)
 		return invalidArgument("transform transition time must be >= 0 and the frame rate positive");
 	if (!mapper_->has(settings_.source))
@@ -82,8 +86,8 @@ void TransformStage::mapBlended(const ExpressionVector &v, ExpressionVector &map
 		unmapped_.fetch_add(1, std::memory_order_relaxed);
 	if (relayed)
 		relayed_.fetch_add(1, std::memory_order_relaxed);
-	// Intensity 0 keeps the user's own expression, 1 the full mapping.
-	mapped = v + intensity_ * (mapped - v);
+	// Intensity 0 keeps the user's own expression, 1 the full mapping, taken past by the gain.
+	mapped = v + intensity_ * currentGain() * (mapped - v);
 }
 
 void TransformStage::process(FrameContext &ctx) noexcept
@@ -111,7 +115,7 @@ void TransformStage::process(FrameContext &ctx) noexcept
 	TransformResult &r = ctx.transform;
 	const Eigen::Vector2f &before = restOpening_[static_cast<int>(from_)], &after = restOpening_[static_cast<int>(to_)];
 	const Eigen::Vector2f opening = intensity_ * (before + ramp_ * (after - before));
-	if (!temporal_.push(ctx.fit.expression, mapped, confidence, r.expression, r.source, opening))
+	if (!temporal_.push(ctx.fit.expression, mapped, confidence, r.expression, r.source, opening, currentGain()))
 		return;
 	// The frame k back sits k slots before this one in a ring of k + 1: the slot written next.
 	const Pose &p = poses_[frames_ % (k + 1)];

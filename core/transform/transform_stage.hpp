@@ -22,9 +22,17 @@ struct TransformStageSettings {
 	std::array<int, 2> smileShapes { -1, -1 }; // mouthSmile_L, mouthSmile_R
 	float smileFrom = 0.15f, smileFull = 0.35f;
 	double transitionMs = 300.0; // a new target ramps in over this long
+	// How far past the maps' change each target is taken, v* from v + intensity · gain · (G(v) − v)
+	// with the weights' box widened to gain: this face model's shapes at weight 1 are weaker than
+	// what a person shows of some expressions. Measured on real neutral faces with tools/eval
+	// (docs/real_faces.md): sad read sad on 3 of 5 at gain 1 and on 5 at 2; surprised and angry did
+	// not gain from it (surprised 4 of 5 at 1, 3 at 1.5). In 1..kMaxGain, by Expression.
+	std::array<float, kNumTargetExpressions> gain { 1.0f, 1.0f, 2.0f, 1.0f, 1.0f, 1.0f, 1.0f };
 	// The target selected at run time (the buttons), read once per frame; null: the configured one.
 	const std::atomic<Expression> *target = nullptr;
 };
+
+inline constexpr float kMaxGain = 3.0f;
 
 class TransformStage final : public Stage
 {
@@ -46,6 +54,12 @@ private:
 		float focalPx;
 	};
 	void mapBlended(const ExpressionVector &v, ExpressionVector &mapped, float &confidence) noexcept;
+	// The gain of the target being shown, ramped with it.
+	float currentGain() const noexcept
+	{
+		const float from = settings_.gain[static_cast<int>(from_)], to = settings_.gain[static_cast<int>(to_)];
+		return from + ramp_ * (to - from);
+	}
 	// source → target, relayed through happy by as much as v smiles (see smileShapes); relayed is
 	// set when it was.
 	bool mapFromUser(Expression target, const ExpressionVector &v, ExpressionVector &mapped, float &confidence, bool &relayed) noexcept;

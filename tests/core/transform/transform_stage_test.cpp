@@ -161,6 +161,7 @@ TEST(TransformStage, ASmilingUserIsRelayedThroughHappy)
 	ExpressionMapper reference = *mapper;
 	TransformStageSettings s;
 	s.temporal.lipWeight = 0.0f; // v* is the mapping itself
+	s.gain[static_cast<int>(Expression::Sad)] = 1.0f;
 	s.smileShapes = { 0, 1 };
 	TransformStage stage(std::make_unique<ExpressionMapper>(std::move(*mapper)), test::randomLipBasis(), s);
 	ASSERT_TRUE(stage.configure(settings(Expression::Sad)));
@@ -197,6 +198,44 @@ TEST(TransformStage, ASmilingUserIsRelayedThroughHappy)
 	EXPECT_EQ(counters[2].value, 8); // the smiling frames, the half smile's with them
 }
 
+TEST(TransformStage, AGainTakesTheTargetPastTheMapsChange)
+{
+	// A still face, no lip term: v* is the mapping itself, clipped to the box. At gain 2 it is
+	// v + 2 (G(v) − v), clipped to 0..2, and weights past 1 come out where the change is large.
+	auto run = [](float gain, const ExpressionVector &v) {
+		auto mapper = ExpressionMapper::load(test::randomBundle({ Expression::Happy, Expression::Sad }), nn::bestKernels());
+		TransformStageSettings s;
+		s.temporal.lipWeight = 0.0f;
+		s.temporal.correctionSmoothing = 0.0f;
+		s.gain[static_cast<int>(Expression::Sad)] = gain;
+		TransformStage stage(std::make_unique<ExpressionMapper>(std::move(*mapper)), test::randomLipBasis(), s);
+		EXPECT_TRUE(stage.configure(settings(Expression::Sad)));
+		ExpressionVector out = ExpressionVector::Constant(-1.0f);
+		for (int i = 0; i < 4; ++i) {
+			FrameContext ctx = fitted(v, 0.0f);
+			stage.process(ctx);
+			if (ctx.transform.valid)
+				out = ctx.transform.expression;
+		}
+		return out;
+	};
+	std::mt19937 rng(7);
+	const ExpressionVector v = 0.3f * test::randomExpression(rng);
+	const ExpressionVector once = run(1.0f, v), twice = run(2.0f, v);
+	ASSERT_TRUE((once.array() >= 0.0f).all() && (once.array() <= 1.0f).all());
+	const ExpressionVector expected = (v + 2.0f * (once - v)).cwiseMax(0.0f).cwiseMin(2.0f);
+	EXPECT_LT((twice - expected).cwiseAbs().maxCoeff(), 2e-3f);
+	EXPECT_GT((twice - v).norm(), 1.5f * (once - v).norm());
+}
+
+TEST(TransformStage, TheShippedGainsTakeSadFurtherThanTheOthers)
+{
+	const TransformStageSettings s;
+	EXPECT_EQ(s.gain[static_cast<int>(Expression::Sad)], 2.0f);
+	for (Expression e : { Expression::Neutral, Expression::Happy, Expression::Angry, Expression::Surprised })
+		EXPECT_EQ(s.gain[static_cast<int>(e)], 1.0f) << expressionName(e);
+}
+
 TEST(TransformStage, RefusesBadSettings)
 {
 	auto stage = makeStage();
@@ -208,6 +247,13 @@ TEST(TransformStage, RefusesBadSettings)
 	const Status bad = other.configure(settings(Expression::Happy));
 	ASSERT_FALSE(bad);
 	EXPECT_NE(bad.message().find("'fearful' has no trained mapping"), std::string::npos) << bad.message();
+	TransformStageSettings tooFar;
+	tooFar.gain[static_cast<int>(Expression::Sad)] = 4.0f;
+	auto sad = ExpressionMapper::load(test::randomBundle({ Expression::Happy, Expression::Sad }), nn::bestKernels());
+	TransformStage far(std::make_unique<ExpressionMapper>(std::move(*sad)), test::randomLipBasis(), tooFar);
+	const Status gain = far.configure(settings(Expression::Happy));
+	ASSERT_FALSE(gain);
+	EXPECT_NE(gain.message().find("transform gain for 'sad' is 4"), std::string::npos) << gain.message();
 }
 
 TEST(TransformStage, AllocatesNothingPerFrame)
