@@ -18,9 +18,12 @@ Status TransformStage::configure(const PipelineSettings &settings)
 	if (!(settings.intensity >= 0.0f && settings.intensity <= 1.0f))
 		return invalidArgument("transform intensity " + std::to_string(settings.intensity) + " is outside 0..1");
 	for (int e = 0; e < kNumTargetExpressions; ++e)
-		if (!(settings_.gain[e] >= 1.0f && settings_.gain[e] <= kMaxGain))
-			return invalidArgument(std::string("transform gain for '") + expressionName(static_cast<Expression>(e)) + "' is " +
-					       std::to_string(settings_.gain[e]) + ", outside 1.." + std::to_string(kMaxGain));
+		for (const auto &[what, gain] :
+		     { std::pair { "gain", settings_.gain[e] }, std::pair { "opening gain", settings_.openingGain[e] } })
+			if (!(gain >= 1.0f && gain <= kMaxGain))
+				return invalidArgument(std::string("transform ") + what + " for '" +
+						       expressionName(static_cast<Expression>(e)) + "' is " + std::to_string(gain) +
+						       ", outside 1.." + std::to_string(kMaxGain));
 	if (!(settings_.transitionMs >= 0.0) || settings.fps <= 0.0)
 		return invalidArgument("transform transition time must be >= 0 and the frame rate positive");
 	if (!mapper_->has(settings_.source))
@@ -42,7 +45,7 @@ Status TransformStage::configure(const PipelineSettings &settings)
 		const Expression target = static_cast<Expression>(e);
 		restOpening_[e].setZero();
 		if (mapper_->map(settings_.source, target, ExpressionVector::Zero(), rest, c))
-			restOpening_[e] = temporal_.openings(rest).cwiseMax(0.0f);
+			restOpening_[e] = settings_.openingGain[e] * temporal_.openings(rest).cwiseMax(0.0f);
 	}
 	ramp_ = 1.0f;
 	frames_ = 0;

@@ -228,12 +228,63 @@ TEST(TransformStage, AGainTakesTheTargetPastTheMapsChange)
 	EXPECT_GT((twice - v).norm(), 1.5f * (once - v).norm());
 }
 
-TEST(TransformStage, TheShippedGainsTakeSadFurtherThanTheOthers)
+TEST(TransformStage, AnOpeningGainOpensTheTargetsMouthWiderThanItsOwn)
+{
+	// The lip term holds the user's opening plus the target's own at rest; the opening gain scales
+	// the target's own part.
+	const nn::ModelFile bundle = test::randomBundle({ Expression::Happy, Expression::Sad });
+	auto reference = ExpressionMapper::load(bundle, nn::bestKernels());
+	ASSERT_TRUE(reference);
+	// A random lip basis under which one of the targets opens the mouth at rest.
+	TemporalTransform lips;
+	Expression target = Expression::Happy;
+	unsigned seed = 0;
+	float best = 0.0f;
+	for (unsigned k = 1; k < 40 && best < 0.05f; ++k) {
+		ASSERT_TRUE(lips.configure(test::randomLipBasis(k), TemporalSettings {}));
+		for (Expression e : { Expression::Happy, Expression::Sad }) {
+			ExpressionVector rest;
+			float c = 0.0f;
+			ASSERT_TRUE(reference->map(Expression::Neutral, e, ExpressionVector::Zero(), rest, c));
+			if (lips.openings(rest)(0) > best)
+				best = lips.openings(rest)(0), target = e, seed = k;
+		}
+	}
+	ASSERT_GT(best, 0.05f) << "a target that opens the mouth at rest";
+	ASSERT_TRUE(lips.configure(test::randomLipBasis(seed), TemporalSettings {}));
+	auto opened = [&](float openingGain) {
+		auto mapper = ExpressionMapper::load(bundle, nn::bestKernels());
+		TransformStageSettings s;
+		s.gain.fill(1.0f);
+		s.openingGain[static_cast<int>(target)] = openingGain;
+		TransformStage stage(std::make_unique<ExpressionMapper>(std::move(*mapper)), test::randomLipBasis(seed), s);
+		EXPECT_TRUE(stage.configure(settings(target)));
+		float opening = 0.0f;
+		for (int i = 0; i < 4; ++i) {
+			FrameContext ctx = fitted(ExpressionVector::Zero(), 0.0f);
+			stage.process(ctx);
+			if (ctx.transform.valid)
+				opening = lips.openings(ctx.transform.expression)(0);
+		}
+		return opening;
+	};
+	const float once = opened(1.0f), wider = opened(1.5f);
+	EXPECT_NEAR(once, best, 0.1f * best);
+	EXPECT_NEAR(wider, 1.5f * once, 0.1f * once);
+}
+
+TEST(TransformStage, TheShippedGainsTakeSadAndAngryFurther)
 {
 	const TransformStageSettings s;
-	EXPECT_EQ(s.gain[static_cast<int>(Expression::Sad)], 2.0f);
-	for (Expression e : { Expression::Neutral, Expression::Happy, Expression::Angry, Expression::Surprised })
-		EXPECT_EQ(s.gain[static_cast<int>(e)], 1.0f) << expressionName(e);
+	const auto at = [](const auto &a, Expression e) { return a[static_cast<int>(e)]; };
+	EXPECT_EQ(at(s.gain, Expression::Sad), 2.0f);
+	EXPECT_EQ(at(s.gain, Expression::Angry), 2.0f);
+	EXPECT_EQ(at(s.openingGain, Expression::Angry), 1.6f);
+	EXPECT_EQ(at(s.openingGain, Expression::Surprised), 1.4f);
+	for (Expression e : { Expression::Neutral, Expression::Happy, Expression::Surprised })
+		EXPECT_EQ(at(s.gain, e), 1.0f) << expressionName(e);
+	for (Expression e : { Expression::Neutral, Expression::Happy, Expression::Sad })
+		EXPECT_EQ(at(s.openingGain, e), 1.0f) << expressionName(e);
 }
 
 TEST(TransformStage, RefusesBadSettings)
