@@ -2,6 +2,7 @@
 #include "platform/file/file_sources.hpp"
 
 #include "core/base/color_convert.hpp"
+#include "platform/file/cv_view.hpp"
 #include "platform/file/file_names.hpp"
 #include "platform/file/frame_fitter.hpp"
 #include "platform/file/image_header.hpp"
@@ -60,17 +61,6 @@ Status checkDecodedPixels(const std::string &path, const cv::Mat &m)
 	return Status::ok();
 }
 
-ImageView viewOf(cv::Mat &m)
-{
-	ImageView v;
-	v.planes[0] = m.data;
-	v.strides[0] = m.step[0];
-	v.width = m.cols;
-	v.height = m.rows;
-	v.format = PixelFormat::Bgr888;
-	return v;
-}
-
 // Shared tail of every file source: a decoded frame of grey, BGR or BGRA pixels to dst's size
 // (as input.fit says) and format.
 class DecodedFitter
@@ -91,7 +81,7 @@ public:
 				cv::cvtColor(decoded, bgr_, decoded.channels() == 1 ? cv::COLOR_GRAY2BGR : cv::COLOR_BGRA2BGR);
 				src = &bgr_;
 			}
-			if (!fitter_.fit(viewOf(*src), dst)) {
+			if (!fitter_.fit(bgrViewOf(*src), dst)) {
 				error.set("input '%s': cannot bring a %dx%d frame to %dx%d %s", name.c_str(), src->cols, src->rows,
 					  dst.width, dst.height, pixelFormatName(dst.format));
 				return false;

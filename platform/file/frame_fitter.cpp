@@ -1,6 +1,7 @@
 #include "platform/file/frame_fitter.hpp"
 
 #include "core/base/color_convert.hpp"
+#include "platform/file/cv_view.hpp"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -16,17 +17,6 @@ struct FrameFitter::Buffers {
 };
 
 namespace {
-
-ImageView viewOf(cv::Mat &m)
-{
-	ImageView v;
-	v.planes[0] = m.data;
-	v.strides[0] = m.step[0];
-	v.width = m.cols;
-	v.height = m.rows;
-	v.format = PixelFormat::Bgr888;
-	return v;
-}
 
 // src to out's size, keeping its proportions unless told to stretch. out is allocated already.
 void scale(const cv::Mat &src, cv::Mat &out, FrameFit mode)
@@ -78,7 +68,7 @@ bool FrameFitter::fit(const ImageView &src, const ImageView &dst) noexcept
 			from = cv::Mat(src.height, src.width, CV_8UC3, src.planes[0], src.strides[0]);
 		} else {
 			b.bgr.create(src.height, src.width, CV_8UC3);
-			if (!convertImage(src, viewOf(b.bgr)))
+			if (!convertImage(src, bgrViewOf(b.bgr)))
 				return false;
 			from = b.bgr;
 		}
@@ -91,7 +81,7 @@ bool FrameFitter::fit(const ImageView &src, const ImageView &dst) noexcept
 			into = b.scaled;
 		}
 		scale(from, into, mode_);
-		return dst.format == PixelFormat::Bgr888 || convertImage(viewOf(b.scaled), dst);
+		return dst.format == PixelFormat::Bgr888 || convertImage(bgrViewOf(b.scaled), dst);
 	} catch (const cv::Exception &) {
 		return false;
 	}

@@ -2,6 +2,7 @@
 #include "platform/v4l2/v4l2_camera_source.hpp"
 
 #include "core/base/color_convert.hpp"
+#include "platform/file/cv_view.hpp"
 
 #include <fcntl.h>
 #include <linux/videodev2.h>
@@ -39,17 +40,6 @@ constexpr std::uint32_t kWantedFourccs[] = { V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_MJP
 std::string openHint(int error) { return v4l2OpenHint(error, "is the camera plugged in?"); }
 
 bool isMjpeg(std::uint32_t fourcc) noexcept { return fourcc == V4L2_PIX_FMT_MJPEG || fourcc == V4L2_PIX_FMT_JPEG; }
-
-ImageView bgrViewOf(const cv::Mat &m) noexcept
-{
-	ImageView v;
-	v.planes[0] = m.data;
-	v.strides[0] = m.step[0];
-	v.width = m.cols;
-	v.height = m.rows;
-	v.format = PixelFormat::Bgr888;
-	return v;
-}
 
 // What S_FMT made of a format we asked for.
 struct DriverAnswer {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "core/base/owned_image.hpp"
+#include "platform/file/cv_view.hpp"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -42,15 +43,6 @@ inline cv::Mat matOf(OwnedImage &image)
 }
 
 // A CV_8UC3 cv::Mat seen as a Bgr888 ImageView (no copy; the view keeps the Mat's row stride).
-inline ImageView bgrView(cv::Mat &m)
-{
-	ImageView v;
-	v.planes[0] = m.data;
-	v.strides[0] = m.step[0];
-	v.width = m.cols;
-	v.height = m.rows;
-	v.format = PixelFormat::Bgr888;
-	return v;
-}
+inline ImageView bgrView(cv::Mat &m) { return bgrViewOf(m); }
 
 } // namespace moodcam::test
