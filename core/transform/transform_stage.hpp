@@ -24,14 +24,10 @@ struct TransformStageSettings {
 	double transitionMs = 300.0; // a new target ramps in over this long
 	// How far past the maps' change each target is taken, v* from v + intensity · gain · (G(v) − v)
 	// with the weights' box widened to gain, and how far the target's own mouth opening at rest is
-	// taken (openingGain): this face model's shapes at weight 1 are weaker than what a person shows
-	// of some expressions. Chosen on real faces with tools/eval (docs/real_faces.md), by Expression;
-	// each in 1..kMaxGain:
-	// - sad read sad on 3 of 5 neutral faces at gain 1 and on 5 at 2;
-	// - angry, a snarl, read as disgust, surprise or a grin with the teeth in a narrow opening: 3 of
-	//   5 at gain 1, 3 at 2, 5 at 2 with the opening 1.6 times wider (4 at 1.3);
-	// - surprised stayed at 4 of 5 with its opening 1.4 times wider, and rose from 1 of 5 smiling
-	//   faces to 4; at gain 1.5 it fell to 3 of 5 neutral ones.
+	// taken (openingGain). This face model's shapes at weight 1 are weaker than what a person shows
+	// of sad and angry, and angry's snarl reads as a grin or disgust in a narrow opening, where a
+	// shout reads angry. Chosen on real faces with tools/eval (docs/real_faces.md). By Expression,
+	// each in 1..kMaxGain.
 	std::array<float, kNumTargetExpressions> gain { 1.0f, 1.0f, 2.0f, 2.0f, 1.0f, 1.0f, 1.0f };
 	std::array<float, kNumTargetExpressions> openingGain { 1.0f, 1.0f, 1.0f, 1.6f, 1.4f, 1.0f, 1.0f };
 	// The target selected at run time (the buttons), read once per frame; null: the configured one.
