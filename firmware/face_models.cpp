@@ -54,6 +54,7 @@ Result<std::unique_ptr<Stage>> makeTransformStage(const ModelsConfig &models, co
 	transform::TransformStageSettings s;
 	s.temporal.followSource = transform::eyeMovementShapes(model);
 	s.smileShapes = { model.expressionIndex("mouthSmile_L"), model.expressionIndex("mouthSmile_R") };
+	s.ungained = transform::squintShapes(model);
 	s.transitionMs = effect.transitionMs;
 	s.target = target;
 	return std::unique_ptr<Stage>(std::make_unique<transform::TransformStage>(

@@ -5,6 +5,16 @@
 
 namespace moodcam::transform {
 
+std::array<bool, fit::kNumExpressions> squintShapes(const fit::FaceModel &model)
+{
+	std::array<bool, fit::kNumExpressions> shapes {};
+	for (int j = 0; j < fit::kNumExpressions; ++j) {
+		const std::string &name = model.expressionNames[j];
+		shapes[j] = name.rfind("eyeSquint", 0) == 0 || name.rfind("cheekSquint", 0) == 0;
+	}
+	return shapes;
+}
+
 TransformStage::TransformStage(std::unique_ptr<ExpressionMapper> mapper, const LipBasis &basis, const TransformStageSettings &settings)
 	: mapper_(std::move(mapper)), basis_(basis), settings_(settings)
 {}
@@ -90,7 +100,12 @@ void TransformStage::mapBlended(const ExpressionVector &v, ExpressionVector &map
 	if (relayed)
 		relayed_.fetch_add(1, std::memory_order_relaxed);
 	// Intensity 0 keeps the user's own expression, 1 the full mapping, taken past by the gain.
-	mapped = v + intensity_ * currentGain() * (mapped - v);
+	const ExpressionVector change = intensity_ * (mapped - v);
+	const float further = currentGain() - 1.0f;
+	mapped = v + change;
+	for (int j = 0; j < fit::kNumExpressions; ++j)
+		if (!settings_.ungained[j])
+			mapped(j) += further * change(j);
 }
 
 void TransformStage::process(FrameContext &ctx) noexcept

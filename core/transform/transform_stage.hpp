@@ -30,11 +30,17 @@ struct TransformStageSettings {
 	// each in 1..kMaxGain.
 	std::array<float, kNumTargetExpressions> gain { 1.0f, 1.0f, 2.0f, 2.0f, 1.0f, 1.0f, 1.0f };
 	std::array<float, kNumTargetExpressions> openingGain { 1.0f, 1.0f, 1.0f, 1.6f, 1.4f, 1.0f, 1.0f };
+	// Shapes the gain leaves at the maps' change (squintShapes()).
+	std::array<bool, fit::kNumExpressions> ungained {};
 	// The target selected at run time (the buttons), read once per frame; null: the configured one.
 	const std::atomic<Expression> *target = nullptr;
 };
 
 inline constexpr float kMaxGain = 3.0f;
+
+// The squints (eyeSquint*, cheekSquint*), which the gain leaves alone: taken twice as far, angry's
+// squint all but shut the eyes, and shut eyes over a wide mouth look like laughter.
+std::array<bool, fit::kNumExpressions> squintShapes(const fit::FaceModel &model);
 
 class TransformStage final : public Stage
 {

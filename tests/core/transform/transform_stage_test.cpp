@@ -202,12 +202,14 @@ TEST(TransformStage, AGainTakesTheTargetPastTheMapsChange)
 {
 	// A still face, no lip term: v* is the mapping itself, clipped to the box. At gain 2 it is
 	// v + 2 (G(v) − v), clipped to 0..2, and weights past 1 come out where the change is large.
-	auto run = [](float gain, const ExpressionVector &v) {
+	auto run = [](float gain, const ExpressionVector &v, int ungained = -1) {
 		auto mapper = ExpressionMapper::load(test::randomBundle({ Expression::Happy, Expression::Sad }), nn::bestKernels());
 		TransformStageSettings s;
 		s.temporal.lipWeight = 0.0f;
 		s.temporal.correctionSmoothing = 0.0f;
 		s.gain[static_cast<int>(Expression::Sad)] = gain;
+		if (ungained >= 0)
+			s.ungained[ungained] = true;
 		TransformStage stage(std::make_unique<ExpressionMapper>(std::move(*mapper)), test::randomLipBasis(), s);
 		EXPECT_TRUE(stage.configure(settings(Expression::Sad)));
 		ExpressionVector out = ExpressionVector::Constant(-1.0f);
@@ -226,6 +228,16 @@ TEST(TransformStage, AGainTakesTheTargetPastTheMapsChange)
 	const ExpressionVector expected = (v + 2.0f * (once - v)).cwiseMax(0.0f).cwiseMin(2.0f);
 	EXPECT_LT((twice - expected).cwiseAbs().maxCoeff(), 2e-3f);
 	EXPECT_GT((twice - v).norm(), 1.5f * (once - v).norm());
+	// A shape the gain leaves alone keeps the maps' change; the others are taken as far as before.
+	int moved = 0;
+	for (int j = 1; j < fit::kNumExpressions; ++j)
+		if (std::fabs(once(j) - v(j)) > std::fabs(once(moved) - v(moved)))
+			moved = j;
+	ExpressionVector kept = run(2.0f, v, moved);
+	EXPECT_GT(std::fabs(twice(moved) - once(moved)), 0.05f);
+	EXPECT_NEAR(kept(moved), once(moved), 2e-3f);
+	kept(moved) = twice(moved);
+	EXPECT_LT((kept - twice).cwiseAbs().maxCoeff(), 2e-3f);
 }
 
 TEST(TransformStage, AnOpeningGainOpensTheTargetsMouthWiderThanItsOwn)
