@@ -16,14 +16,18 @@ LipBasis lipBasis(const fit::FaceModel &model) noexcept
 	return b;
 }
 
+std::array<bool, fit::kNumExpressions> shapesStartingWith(const fit::FaceModel &model, std::initializer_list<const char *> prefixes)
+{
+	std::array<bool, fit::kNumExpressions> shapes {};
+	for (int j = 0; j < fit::kNumExpressions; ++j)
+		for (const char *prefix : prefixes)
+			shapes[j] = shapes[j] || model.expressionNames[j].rfind(prefix, 0) == 0;
+	return shapes;
+}
+
 std::array<bool, fit::kNumExpressions> eyeMovementShapes(const fit::FaceModel &model)
 {
-	std::array<bool, fit::kNumExpressions> eyes {};
-	for (int j = 0; j < fit::kNumExpressions; ++j) {
-		const std::string &name = model.expressionNames[j];
-		eyes[j] = name.rfind("eyeLook", 0) == 0 || name.rfind("eyeBlink", 0) == 0;
-	}
-	return eyes;
+	return shapesStartingWith(model, { "eyeLook", "eyeBlink" });
 }
 
 Status TemporalTransform::configure(const LipBasis &basis, const TemporalSettings &settings)

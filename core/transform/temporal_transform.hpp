@@ -25,6 +25,7 @@
 #include "core/fit/face_model.hpp"
 
 #include <array>
+#include <initializer_list>
 
 namespace moodcam::transform {
 
@@ -55,6 +56,8 @@ struct TemporalSettings {
 // the landmarks do not see, and blinks (eyeBlink*), which are the user's own: a blink in the call
 // stays a blink, and no mapping closes the eyes by itself.
 std::array<bool, fit::kNumExpressions> eyeMovementShapes(const fit::FaceModel &model);
+// The model's shapes whose names start with one of prefixes.
+std::array<bool, fit::kNumExpressions> shapesStartingWith(const fit::FaceModel &model, std::initializer_list<const char *> prefixes);
 
 class TemporalTransform
 {

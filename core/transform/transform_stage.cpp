@@ -7,12 +7,7 @@ namespace moodcam::transform {
 
 std::array<bool, fit::kNumExpressions> squintShapes(const fit::FaceModel &model)
 {
-	std::array<bool, fit::kNumExpressions> shapes {};
-	for (int j = 0; j < fit::kNumExpressions; ++j) {
-		const std::string &name = model.expressionNames[j];
-		shapes[j] = name.rfind("eyeSquint", 0) == 0 || name.rfind("cheekSquint", 0) == 0;
-	}
-	return shapes;
+	return shapesStartingWith(model, { "eyeSquint", "cheekSquint" });
 }
 
 TransformStage::TransformStage(std::unique_ptr<ExpressionMapper> mapper, const LipBasis &basis, const TransformStageSettings &settings)

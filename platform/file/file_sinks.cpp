@@ -2,6 +2,7 @@
 #include "platform/file/file_sinks.hpp"
 
 #include "core/base/color_convert.hpp"
+#include "platform/file/cv_view.hpp"
 #include "platform/file/output_file.hpp"
 #include "platform/system/errno_text.hpp"
 
@@ -62,13 +63,7 @@ bool asBgr(const ImageView &frame, cv::Mat &buffer, cv::Mat &out) noexcept
 	} catch (const std::exception &) {
 		return false;
 	}
-	ImageView dst;
-	dst.planes[0] = buffer.data;
-	dst.strides[0] = buffer.step[0];
-	dst.width = frame.width;
-	dst.height = frame.height;
-	dst.format = PixelFormat::Bgr888;
-	if (!convertImage(frame, dst))
+	if (!convertImage(frame, bgrViewOf(buffer)))
 		return false;
 	out = buffer;
 	return true;

@@ -299,6 +299,23 @@ TEST(TransformStage, TheShippedGainsTakeSadAndAngryFurther)
 		EXPECT_EQ(at(s.openingGain, e), 1.0f) << expressionName(e);
 }
 
+TEST(TransformStage, TheGainLeavesTheSquintsAndTheEyesFollowTheUser)
+{
+	fit::FaceModel model;
+	for (int j = 0; j < fit::kNumExpressions; ++j)
+		model.expressionNames[j] = "jawOpen";
+	model.expressionNames[3] = "eyeSquint_L";
+	model.expressionNames[5] = "cheekSquint_R";
+	model.expressionNames[7] = "eyeBlink_L";
+	model.expressionNames[9] = "eyeLookUp_R";
+	model.expressionNames[11] = "eyeWide_L";
+	const auto squints = squintShapes(model), eyes = eyeMovementShapes(model);
+	for (int j = 0; j < fit::kNumExpressions; ++j) {
+		EXPECT_EQ(squints[j], j == 3 || j == 5) << j;
+		EXPECT_EQ(eyes[j], j == 7 || j == 9) << j;
+	}
+}
+
 TEST(TransformStage, RefusesBadSettings)
 {
 	auto stage = makeStage();
