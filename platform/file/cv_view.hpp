@@ -19,4 +19,7 @@ inline ImageView bgrViewOf(const cv::Mat &m) noexcept
 	return v;
 }
 
+// The other way: a Bgr888 ImageView's pixels as a CV_8UC3 cv::Mat, no copy.
+inline cv::Mat bgrMatOf(const ImageView &v) { return cv::Mat(v.height, v.width, CV_8UC3, v.planes[0], v.strides[0]); }
+
 } // namespace moodcam

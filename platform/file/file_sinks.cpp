@@ -55,7 +55,7 @@ Status checkWritableFolder(const std::string &what, const std::string &path, con
 bool asBgr(const ImageView &frame, cv::Mat &buffer, cv::Mat &out) noexcept
 {
 	if (frame.format == PixelFormat::Bgr888) {
-		out = cv::Mat(frame.height, frame.width, CV_8UC3, frame.planes[0], frame.strides[0]);
+		out = bgrMatOf(frame);
 		return true;
 	}
 	try {

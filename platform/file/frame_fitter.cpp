@@ -65,7 +65,7 @@ bool FrameFitter::fit(const ImageView &src, const ImageView &dst) noexcept
 		Buffers &b = *buffers_;
 		cv::Mat from;
 		if (src.format == PixelFormat::Bgr888) {
-			from = cv::Mat(src.height, src.width, CV_8UC3, src.planes[0], src.strides[0]);
+			from = bgrMatOf(src);
 		} else {
 			b.bgr.create(src.height, src.width, CV_8UC3);
 			if (!convertImage(src, bgrViewOf(b.bgr)))
@@ -75,7 +75,7 @@ bool FrameFitter::fit(const ImageView &src, const ImageView &dst) noexcept
 		// A BGR destination is scaled into directly; any other is scaled, then converted.
 		cv::Mat into;
 		if (dst.format == PixelFormat::Bgr888) {
-			into = cv::Mat(dst.height, dst.width, CV_8UC3, dst.planes[0], dst.strides[0]);
+			into = bgrMatOf(dst);
 		} else {
 			b.scaled.create(dst.height, dst.width, CV_8UC3);
 			into = b.scaled;

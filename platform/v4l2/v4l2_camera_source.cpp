@@ -563,7 +563,7 @@ bool V4l2CameraSource::deliver(std::uint32_t index, std::uint32_t bytesUsed, con
 		cv::Mat direct;
 		cv::Mat *target = &mjpeg_->decoded;
 		if (dst.format == PixelFormat::Bgr888) {
-			direct = cv::Mat(dst.height, dst.width, CV_8UC3, dst.planes[0], dst.strides[0]);
+			direct = bgrMatOf(dst);
 			target = &direct;
 		}
 		const cv::Mat decoded = cv::imdecode(encoded, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION, target);

@@ -1,5 +1,6 @@
 // A camera of another size than the pipeline's, brought to it as input.fit says.
 #include "firmware/fitted_source.hpp"
+#include "platform/file/cv_view.hpp"
 
 #include "core/base/color_convert.hpp"
 #include "core/base/owned_image.hpp"
@@ -21,7 +22,7 @@ class DiscCamera final : public CameraSource
 public:
 	DiscCamera(int width, int height) : frame_(PixelFormat::Bgr888, width, height)
 	{
-		cv::Mat m(height, width, CV_8UC3, frame_.view().planes[0], frame_.view().strides[0]);
+		cv::Mat m = bgrMatOf(frame_.view());
 		m.setTo(cv::Scalar::all(90));
 		cv::circle(m, { width / 2, height / 2 }, height / 4, cv::Scalar::all(255), cv::FILLED);
 	}
@@ -50,11 +51,19 @@ private:
 	SourceInfo info_;
 };
 
-cv::Mat matOf(const OwnedImage &image)
-{
-	const ImageView &v = image.view();
-	return cv::Mat(v.height, v.width, CV_8UC3, v.planes[0], v.strides[0]).clone();
-}
+// A disc camera (640x480 unless told) fitted to 1280x720 and opened; inner scripts the camera.
+struct Fitted {
+	explicit Fitted(FrameFit fit, int cameraWidth = 640, int cameraHeight = 480)
+	{
+		auto camera = std::make_unique<DiscCamera>(cameraWidth, cameraHeight);
+		inner = camera.get();
+		source = std::make_unique<FittedSource>(std::move(camera), 1280, 720, fit);
+		const Status st = source->open();
+		EXPECT_TRUE(st.isOk()) << st.message();
+	}
+	DiscCamera *inner = nullptr;
+	std::unique_ptr<FittedSource> source;
+};
 
 // The white disc's bounding box in a BGR frame.
 cv::Rect discBox(const cv::Mat &bgr)
@@ -67,29 +76,23 @@ cv::Rect discBox(const cv::Mat &bgr)
 
 cv::Mat fitted(FrameFit fit)
 {
-	auto camera = std::make_unique<DiscCamera>(640, 480);
-	FittedSource source(std::move(camera), 1280, 720, fit);
-	const Status st = source.open();
-	EXPECT_TRUE(st.isOk()) << st.message();
-	EXPECT_TRUE(source.fitting());
+	Fitted f(fit);
+	EXPECT_TRUE(f.source->fitting());
 	OwnedImage frame(PixelFormat::Bgr888, 1280, 720);
-	EXPECT_EQ(source.read(frame.view()), ReadResult::Frame) << source.lastError();
-	return matOf(frame);
+	EXPECT_EQ(f.source->read(frame.view()), ReadResult::Frame) << f.source->lastError();
+	return bgrMatOf(frame.view()).clone();
 }
 
 } // namespace
 
 TEST(FittedSource, ACameraOfTheAskedSizePassesStraightThrough)
 {
-	auto camera = std::make_unique<DiscCamera>(1280, 720);
-	DiscCamera *inner = camera.get();
-	FittedSource source(std::move(camera), 1280, 720, FrameFit::Crop);
-	ASSERT_TRUE(source.open().isOk());
-	EXPECT_FALSE(source.fitting());
-	EXPECT_EQ(source.info().description, "disc camera");
+	Fitted f(FrameFit::Crop, 1280, 720);
+	EXPECT_FALSE(f.source->fitting());
+	EXPECT_EQ(f.source->info().description, "disc camera");
 	OwnedImage frame(PixelFormat::Bgr888, 1280, 720);
-	ASSERT_EQ(source.read(frame.view()), ReadResult::Frame);
-	EXPECT_EQ(inner->lastWidth, 1280); // read into the loop's frame itself
+	ASSERT_EQ(f.source->read(frame.view()), ReadResult::Frame);
+	EXPECT_EQ(f.inner->lastWidth, 1280); // read into the loop's frame itself
 }
 
 TEST(FittedSource, A4By3CameraIsCroppedToFillA16By9FrameAndKeepsItsProportions)
@@ -126,19 +129,17 @@ TEST(FittedSource, StretchDistortsAsAsked)
 
 TEST(FittedSource, SaysWhatTheCameraGivesAndHowItIsFitted)
 {
-	FittedSource source(std::make_unique<DiscCamera>(640, 480), 1280, 720, FrameFit::Crop);
-	ASSERT_TRUE(source.open().isOk());
-	EXPECT_EQ(source.info().width, 1280);
-	EXPECT_EQ(source.info().height, 720);
-	EXPECT_EQ(source.info().description, "disc camera, cropped to 1280x720");
+	Fitted f(FrameFit::Crop);
+	EXPECT_EQ(f.source->info().width, 1280);
+	EXPECT_EQ(f.source->info().height, 720);
+	EXPECT_EQ(f.source->info().description, "disc camera, cropped to 1280x720");
 }
 
 TEST(FittedSource, FitsIntoAnyPixelFormat)
 {
-	FittedSource source(std::make_unique<DiscCamera>(640, 480), 1280, 720, FrameFit::Crop);
-	ASSERT_TRUE(source.open().isOk());
+	Fitted f(FrameFit::Crop);
 	OwnedImage nv12(PixelFormat::Nv12, 1280, 720);
-	ASSERT_EQ(source.read(nv12.view()), ReadResult::Frame) << source.lastError();
+	ASSERT_EQ(f.source->read(nv12.view()), ReadResult::Frame) << f.source->lastError();
 	const ImageView &v = nv12.view();
 	EXPECT_GT(v.row(0, 360)[640], 200); // the disc's luma in the middle
 	EXPECT_LT(v.row(0, 10)[10], 120);
@@ -146,27 +147,21 @@ TEST(FittedSource, FitsIntoAnyPixelFormat)
 
 TEST(FittedSource, PassesTimeoutsAndErrorsThroughWithTheCamerasWords)
 {
-	auto camera = std::make_unique<DiscCamera>(640, 480);
-	DiscCamera *inner = camera.get();
-	FittedSource source(std::move(camera), 1280, 720, FrameFit::Crop);
-	ASSERT_TRUE(source.open().isOk());
+	Fitted f(FrameFit::Crop);
 	OwnedImage frame(PixelFormat::Bgr888, 1280, 720);
-	inner->next = ReadResult::Timeout;
-	EXPECT_EQ(source.read(frame.view()), ReadResult::Timeout);
-	inner->next = ReadResult::Error;
-	EXPECT_EQ(source.read(frame.view()), ReadResult::Error);
-	EXPECT_STREQ(source.lastError(), "disc camera failed");
-	EXPECT_EQ(inner->lastWidth, 640); // read at the camera's own size
+	f.inner->next = ReadResult::Timeout;
+	EXPECT_EQ(f.source->read(frame.view()), ReadResult::Timeout);
+	f.inner->next = ReadResult::Error;
+	EXPECT_EQ(f.source->read(frame.view()), ReadResult::Error);
+	EXPECT_STREQ(f.source->lastError(), "disc camera failed");
+	EXPECT_EQ(f.inner->lastWidth, 640); // read at the camera's own size
 }
 
 TEST(FittedSource, RefusesAFrameOfAnotherSizeWithoutTakingOneFromTheCamera)
 {
-	auto camera = std::make_unique<DiscCamera>(640, 480);
-	DiscCamera *inner = camera.get();
-	FittedSource source(std::move(camera), 1280, 720, FrameFit::Crop);
-	ASSERT_TRUE(source.open().isOk());
+	Fitted f(FrameFit::Crop);
 	OwnedImage small(PixelFormat::Bgr888, 320, 240);
-	EXPECT_EQ(source.read(small.view()), ReadResult::Error);
-	EXPECT_EQ(std::string(source.lastError()), "camera: frame buffer is 320x240, frames are 1280x720");
-	EXPECT_EQ(inner->reads, 0);
+	EXPECT_EQ(f.source->read(small.view()), ReadResult::Error);
+	EXPECT_EQ(std::string(f.source->lastError()), "camera: frame buffer is 320x240, frames are 1280x720");
+	EXPECT_EQ(f.inner->reads, 0);
 }
