@@ -18,6 +18,7 @@ add_library(moodcam_core STATIC
   fit/face_fitter.cpp
   fit/face_model.cpp
   fit/fit_stage.cpp
+  fit/landmark_spread.cpp
   fit/posed_face.cpp
   input/button_actions.cpp
   input/button_press.cpp

@@ -145,7 +145,7 @@ moodcam_test(core_render_test
 
 moodcam_test(core_fit_test
   SOURCES core/fit/appearance_test.cpp core/fit/box_qp_test.cpp core/fit/face_model_test.cpp core/fit/face_fitter_test.cpp
-          core/fit/fit_stage_test.cpp
+          core/fit/fit_stage_test.cpp core/fit/landmark_spread_test.cpp
   LIBS moodcam_alloc_counter moodcam_core moodcam_synthetic_face
   LABEL qemu
   TIMEOUT 900)

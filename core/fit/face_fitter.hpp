@@ -13,6 +13,7 @@
 
 #include "core/face/face_types.hpp"
 #include "core/fit/face_model.hpp"
+#include "core/fit/landmark_spread.hpp"
 
 #include <Eigen/Core>
 
@@ -122,6 +123,8 @@ public:
 	// A person already known (identity, and focal length if > 0): no calibration frames.
 	void setPerson(const IdentityVector &identity, float focalPx) noexcept;
 	const IdentityVector &identity() const noexcept { return identity_; }
+	// The person's neutral learnt in calibration (zero before, and with neutralFrames 0).
+	const LandmarkOffsets &neutralOffsets() const noexcept { return neutralOffset_; }
 	int identityCount() const noexcept { return identityCount_; }
 	bool calibrated() const noexcept { return framesSeen_ >= settings_.initFrames; }
 	float focalPx() const noexcept { return focal_; }
@@ -195,7 +198,7 @@ private:
 	// The person's neutral: per landmark, an offset (model space, cm) added to the landmark's point,
 	// and the samples of it over the calibration's last frames.
 	static constexpr int kMaxNeutralFrames = 30;
-	std::array<Eigen::Vector3f, kNumLandmarks> neutralOffset_ {};
+	LandmarkOffsets neutralOffset_ {};
 	std::array<std::array<Eigen::Vector3f, kMaxNeutralFrames>, kNumLandmarks> neutralSamples_ {};
 	int neutralSampleCount_ = 0;
 	std::array<int, 2> smileShapes_ { -1, -1 }; // mouthSmile_L, mouthSmile_R in the model, -1 if it has none

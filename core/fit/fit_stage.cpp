@@ -51,6 +51,7 @@ void FitStage::process(FrameContext &ctx) noexcept
 	if (solving_)
 		takeSolved();
 	ctx.identity = &fitter_.identity();
+	ctx.neutralOffsets = &fitter_.neutralOffsets();
 	ctx.appearance = appearance_.valid ? &appearance_ : nullptr;
 	if (!ctx.frame || !ctx.face.found) {
 		ctx.fit.valid = false;
@@ -84,7 +85,7 @@ void FitStage::collectAppearance(FrameContext &ctx) noexcept
 		return;
 	if (sinceSample_++ % settings_.appearanceEvery != 0)
 		return;
-	posed_.pose(fitter_.identity(), ctx.fit.expression, ctx.fit);
+	posed_.pose(fitter_.identity(), ctx.fit.expression, ctx.fit, &fitter_.neutralOffsets());
 	rasterizer_.rasterize(posed_.view(), PosedFace::camera(ctx.fit, width_, height_), gbuffer_);
 	if (!estimator_.addFrame(image, gbuffer_))
 		return;

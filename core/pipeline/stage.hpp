@@ -52,6 +52,7 @@ struct FrameContext {
 	FaceResult face; // the "landmarks" stage's result
 	fit::FitResult fit; // the "fit" stage's: pose, camera, expression of the face
 	const fit::IdentityVector *identity = nullptr; // the person being fitted (set by "fit")
+	const fit::LandmarkOffsets *neutralOffsets = nullptr; // and their learnt neutral
 	const fit::Appearance *appearance = nullptr; // albedo and lighting, once estimated
 	transform::TransformResult transform; // the "transform" stage's: v* of a frame (see delayFrames)
 };
