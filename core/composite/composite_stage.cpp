@@ -26,6 +26,7 @@ Status CompositeStage::configure(const PipelineSettings &settings)
 	fade_ = 0.0f;
 	heldConfidence_ = 0.0f;
 	heldFace_ = false;
+	heldLandmarks_ = {};
 	lastAppearance_ = nullptr;
 	composited_ = original_ = late_ = failed_ = 0;
 	return Status::ok();
@@ -38,6 +39,9 @@ void CompositeStage::process(FrameContext &ctx) noexcept
 	const bool heldFace = heldFace_;
 	heldConfidence_ = confidence;
 	heldFace_ = ctx.face.found;
+	// The frame composited is the one before: its landmarks are the ones held until now.
+	const Landmarks seen = heldLandmarks_;
+	heldLandmarks_ = ctx.face.landmarks;
 	if (ctx.appearance != lastAppearance_) {
 		lastAppearance_ = ctx.appearance;
 		++appearanceGeneration_;
@@ -67,7 +71,8 @@ void CompositeStage::process(FrameContext &ctx) noexcept
 	// Steps of 1/n do not add up to exactly 0 or 1 in floats.
 	fade_ = fade_ < 0.5f * fadeStep_ ? 0.0f : fade_ > 1.0f - 0.5f * fadeStep_ ? 1.0f : fade_;
 	ctx.outputReason = passthrough ? OutputReason::Passthrough : OutputReason::Doubted;
-	if (fade_ <= 0.0f || !builder_.build(*ctx.identity, t, *ctx.appearance, appearanceGeneration_, fade_, layers_)) {
+	if (fade_ <= 0.0f || !builder_.build(*ctx.identity, t, *ctx.appearance, appearanceGeneration_, fade_, layers_,
+					     heldFace ? &seen : nullptr, ctx.neutralOffsets)) {
 		if (fade_ > 0.0f)
 			ctx.outputReason = OutputReason::Failed;
 		original_.fetch_add(1, std::memory_order_relaxed);

@@ -53,6 +53,7 @@ private:
 	float fade_ = 0.0f, fadeStep_ = 1.0f;
 	float heldConfidence_ = 0.0f; // the delayed frame's face confidence
 	bool heldFace_ = false; // and whether it had a face
+	Landmarks heldLandmarks_ {}; // and its landmarks
 	const fit::Appearance *lastAppearance_ = nullptr;
 	unsigned appearanceGeneration_ = 0;
 	std::atomic<std::int64_t> composited_ { 0 }, original_ { 0 }, late_ { 0 }, failed_ { 0 };

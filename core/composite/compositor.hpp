@@ -83,40 +83,66 @@ struct MouthInterior {
 	float lowerTeeth = 0.0f; // px above the lower lip that the lower teeth show
 	Eigen::Vector3f teeth = Eigen::Vector3f::Zero(); // B, G, R in 0..1
 	Eigen::Vector3f cavity = Eigen::Vector3f::Zero();
+	Eigen::Vector3f tongue = Eigen::Vector3f::Zero();
 };
 
-// The lip polyline's v at u (clamped to its ends).
+// The lip's v at u: a smooth curve through its points (cubic Hermite, the slope at each point
+// that of its neighbours' chord), clamped to its ends. Lips are curves; straight pieces between
+// five points read as a drawn polygon.
 inline float lipHeightAt(const std::array<Eigen::Vector2f, kMouthLipPoints> &lip, float u) noexcept
 {
 	if (u <= lip[0].x())
 		return lip[0].y();
+	const auto slope = [&](int i) {
+		const int a = i > 0 ? i - 1 : 0, b = i < kMouthLipPoints - 1 ? i + 1 : kMouthLipPoints - 1;
+		const float du = lip[b].x() - lip[a].x();
+		return du > 1e-6f ? (lip[b].y() - lip[a].y()) / du : 0.0f;
+	};
 	for (int i = 1; i < kMouthLipPoints; ++i)
 		if (u <= lip[i].x()) {
 			const float span = lip[i].x() - lip[i - 1].x();
-			const float f = span > 1e-6f ? (u - lip[i - 1].x()) / span : 1.0f;
-			return lip[i - 1].y() + f * (lip[i].y() - lip[i - 1].y());
+			if (!(span > 1e-6f))
+				return lip[i].y();
+			const float t = (u - lip[i - 1].x()) / span, t2 = t * t, t3 = t2 * t;
+			return (2.0f * t3 - 3.0f * t2 + 1.0f) * lip[i - 1].y() + (t3 - 2.0f * t2 + t) * span * slope(i - 1) +
+			       (3.0f * t2 - 2.0f * t3) * lip[i].y() + (t3 - t2) * span * slope(i);
 		}
 	return lip[kMouthLipPoints - 1].y();
 }
 
 // The drawn interior at frame pixel p: (B, G, R) in 0..1 and how much of p lies between the lips
-// (0..1, soft over a pixel). The upper teeth darken towards the lip, in its shadow.
-// The GLES compositor's kMouthInterior is the same function in GLSL.
+// (0..1, soft over kMouthEdgePx). The cavity is lit near the lips and dark deep inside and towards
+// the corners, with the tongue's back low in the middle; the upper teeth darken towards the lip, in
+// its shadow. The GLES compositor's kMouthInterior is the same function in GLSL.
+inline constexpr float kMouthEdgePx = 1.5f;
 inline Eigen::Vector4f mouthInteriorAt(const MouthInterior &m, const Eigen::Vector2f &p) noexcept
 {
 	const auto unit = [](float x) { return x < 0.0f ? 0.0f : x > 1.0f ? 1.0f : x; };
+	const auto smooth = [&](float x) {
+		x = unit(x);
+		return x * x * (3.0f - 2.0f * x);
+	};
 	const Eigen::Vector2f d = p - m.origin;
 	const float u = d.dot(m.axis), v = m.axis.x() * d.y() - m.axis.y() * d.x();
-	const float below = v - lipHeightAt(m.upper, u), above = lipHeightAt(m.lower, u) - v;
-	const float inside = unit(below + 0.5f) * unit(above + 0.5f);
+	const float top = lipHeightAt(m.upper, u), bottom = lipHeightAt(m.lower, u);
+	const float below = v - top, above = bottom - v;
+	const float inside = unit(below / kMouthEdgePx + 0.5f) * unit(above / kMouthEdgePx + 0.5f);
 	// The teeth end before the corners, where the cheeks hide them: full a third of the width in.
 	const float width = m.upper[kMouthLipPoints - 1].x();
-	const float reach = width > 0.0f ? unit(3.0f * std::min(u, width - u) / width) : 0.0f;
+	const float side = width > 0.0f ? unit(2.0f * std::min(u, width - u) / width) : 0.0f; // 0 at a corner, 1 mid-mouth
+	const float reach = unit(1.5f * side);
 	const float upperTeeth = reach * m.upperTeeth, lowerTeeth = reach * m.lowerTeeth;
 	const float upperTooth = unit(upperTeeth - below + 0.5f), lowerTooth = unit(lowerTeeth - above + 0.5f);
 	const float shadow = 0.7f + 0.3f * unit(upperTeeth > 0.0f ? 2.0f * below / upperTeeth : 0.0f);
 	const float t = unit(upperTooth + lowerTooth);
-	const Eigen::Vector3f rgb = m.cavity + t * ((upperTooth >= lowerTooth ? shadow : 1.0f) * m.teeth - m.cavity);
+	// Depth: 0 at the lips, 1 half the opening in; the teeth's edge is already in their shadow.
+	const float gap = std::max(bottom - top, 1.0f);
+	const float depth = smooth(std::min(below, above) / (0.5f * gap));
+	const float light = (1.0f - 0.55f * depth) * (0.55f + 0.45f * side);
+	// The tongue: a low mound in the middle of the lower half, a little lighter and redder.
+	const float tongue = smooth(2.0f * side - 0.6f) * smooth((0.45f * gap - (above - lowerTeeth)) / (0.15f * gap));
+	const Eigen::Vector3f cavity = (1.6f * light) * m.cavity + tongue * (0.35f * light) * m.tongue;
+	const Eigen::Vector3f rgb = cavity + t * ((upperTooth >= lowerTooth ? shadow : 1.0f) * m.teeth - cavity);
 	return { rgb.x(), rgb.y(), rgb.z(), inside };
 }
 

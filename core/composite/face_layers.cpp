@@ -87,8 +87,10 @@ std::vector<int> nearestLoop(const fit::FaceModel &model, std::vector<std::vecto
 	return loop;
 }
 
-// The mesh's mouth lining: the vertices fewer edges from the mouth hole than the inner-lip
-// landmarks (60–67) are, weight 1 up to two rings short of the lips and fading to 0 there.
+// Where the drawn mouth interior may show on the mesh: the vertices fewer edges from the mouth hole
+// than the outer-lip landmarks (48–59) are, weight 1 up to two rings short of them and fading to 0
+// there. The lips seen by the camera may part wider than the fitted mesh's inner lips, so the
+// interior's own edge, between those lips, is what bounds it; this only keeps it off the skin.
 Status mouthLining(const fit::FaceModel &model, const std::vector<int> &loop, std::vector<float> &lining)
 {
 	std::vector<std::vector<int>> neighbours(static_cast<std::size_t>(model.vertexCount));
@@ -109,11 +111,10 @@ Status mouthLining(const fit::FaceModel &model, const std::vector<int> &loop, st
 				queue.push_back(n);
 			}
 	int lips = std::numeric_limits<int>::max();
-	for (int i = 60; i <= 67; ++i) {
+	for (int i = 48; i <= 59; ++i) {
 		const int r = rings[static_cast<std::size_t>(model.landmarkVertices[i])];
 		if (r < 0)
-			return invalidArgument("face model: inner-lip landmark " + std::to_string(i) +
-					       " is not joined to the mouth opening");
+			return invalidArgument("face model: lip landmark " + std::to_string(i) + " is not joined to the mouth opening");
 		lips = std::min(lips, r);
 	}
 	lining.assign(static_cast<std::size_t>(model.vertexCount), 0.0f);
@@ -182,14 +183,15 @@ Status FaceLayerBuilder::configure(const fit::FaceModel &model, const Compositor
 }
 
 bool FaceLayerBuilder::build(const fit::IdentityVector &identity, const transform::TransformResult &transform,
-			     const fit::Appearance &appearance, unsigned appearanceGeneration, float fade, FaceLayers &out) noexcept
+			     const fit::Appearance &appearance, unsigned appearanceGeneration, float fade, FaceLayers &out,
+			     const Landmarks *seen, const fit::LandmarkOffsets *neutral) noexcept
 {
 	fit::FitResult pose;
 	pose.rotation = transform.rotation;
 	pose.translation = transform.translation;
 	pose.focalPx = transform.focalPx;
-	source_.pose(identity, transform.source, pose);
-	target_.pose(identity, transform.expression, pose);
+	source_.pose(identity, transform.source, pose, neutral);
+	target_.pose(identity, transform.expression, pose, neutral);
 	const render::Camera camera = fit::PosedFace::camera(pose, settings_.width, settings_.height);
 
 	float minX = std::numeric_limits<float>::infinity(), minY = minX, maxX = -minX, maxY = -minX;
@@ -226,7 +228,7 @@ bool FaceLayerBuilder::build(const fit::IdentityVector &identity, const transfor
 	out.uvs = m.uvs;
 	out.holes = { holes_.mouth, holes_.rightEye, holes_.leftEye };
 	out.mouthLining = mouthLining_;
-	setMouthInterior(camera, appearance, appearanceGeneration, out.mouth);
+	setMouthInterior(camera, appearance, appearanceGeneration, seen, out.mouth);
 	out.camera = camera;
 	out.appearance = &appearance;
 	out.appearanceGeneration = appearanceGeneration;
@@ -240,13 +242,13 @@ bool FaceLayerBuilder::build(const fit::IdentityVector &identity, const transfor
 // replaces the warped source this much later. A smile's parting stays below the start. Speech
 // opens the source's own mouth, whose inside the warp keeps.
 constexpr float kInteriorStart = 0.2f, kFullInterior = 0.15f;
-// The upper teeth show about 0.15 mouth widths under the upper lip, the lower ones 0.07 over the
-// lower lip (the lower lip covers more of them); in a narrow opening, less.
+// The upper teeth show about 0.15 mouth widths under the upper lip, the lower ones 0.04 over the
+// lower lip (the lower lip covers most of them); in a narrow opening, less.
 constexpr float kUpperTeeth = 0.15f, kUpperTeethOfGap = 0.35f;
-constexpr float kLowerTeeth = 0.07f, kLowerTeethOfGap = 0.15f;
+constexpr float kLowerTeeth = 0.04f, kLowerTeethOfGap = 0.1f;
 
 void FaceLayerBuilder::setMouthInterior(const render::Camera &camera, const fit::Appearance &appearance, unsigned appearanceGeneration,
-					MouthInterior &out) noexcept
+					const Landmarks *seen, MouthInterior &out) noexcept
 {
 	out = MouthInterior {};
 	const fit::FaceModel &m = *model_;
@@ -264,7 +266,20 @@ void FaceLayerBuilder::setMouthInterior(const render::Camera &camera, const fit:
 		       3.0f;
 	};
 	const std::span<const Eigen::Vector3f> target = target_.positions(), source = source_.positions();
-	const Eigen::Vector2f left = project(target, 60), right = project(target, 64);
+	// Where the warp takes the inner lips. The fitted mesh's lips are where the person's learnt
+	// neutral puts them, not always where the camera sees them: a smile held from the start
+	// leaves the teeth showing between lips the fit has closed, and those teeth ride on the lip
+	// triangles. The lips seen, moved as the mesh moves them, are the edges of the warped opening;
+	// without them, the target mesh's own.
+	const auto lipAt = [&](int landmark) -> Eigen::Vector2f {
+		const Eigen::Vector2f own = project(target, landmark);
+		if (!seen)
+			return own;
+		const Point2f &p = (*seen)[static_cast<std::size_t>(landmark)];
+		const Eigen::Vector2f at = Eigen::Vector2f(p.x, p.y) + own - project(source, landmark);
+		return at.allFinite() ? at : own;
+	};
+	const Eigen::Vector2f left = lipAt(60), right = lipAt(64);
 	const float width = (right - left).norm();
 	if (!(width > 2.0f) || !std::isfinite(width))
 		return;
@@ -275,15 +290,25 @@ void FaceLayerBuilder::setMouthInterior(const render::Camera &camera, const fit:
 	}
 	out.origin = left;
 	out.axis = (right - left) / width;
+	const auto mouthFrame = [&](const Eigen::Vector2f &p) {
+		const Eigen::Vector2f d = p - left;
+		return Eigen::Vector2f(d.dot(out.axis), out.axis.x() * d.y() - out.axis.y() * d.x());
+	};
+	// Teeth seen between the lips that the fit closed ride on the upper lip's triangles down to
+	// the mesh's own inner lip: the cavity starts below them, and they count as the upper teeth.
+	// Below the mesh's lower lip, those on its triangles are covered down to the lip seen.
+	float seenTeeth = 0.0f;
 	for (int i = 0; i < kMouthLipPoints; ++i)
 		for (auto [lip, landmarks] : { std::pair { &out.upper, upper }, std::pair { &out.lower, lower } }) {
-			const Eigen::Vector2f d = project(target, landmarks[i]) - left;
-			(*lip)[i] = { d.dot(out.axis), out.axis.x() * d.y() - out.axis.y() * d.x() };
+			const Eigen::Vector2f carried = mouthFrame(lipAt(landmarks[i])), own = mouthFrame(project(target, landmarks[i]));
+			(*lip)[i] = { carried.x(), std::max(carried.y(), own.y()) };
+			if (lip == &out.upper && i == kMouthLipPoints / 2)
+				seenTeeth = std::max(0.0f, own.y() - carried.y());
 			if (i > 0) // the polyline's u must not run back
 				(*lip)[i].x() = std::max((*lip)[i].x(), (*lip)[i - 1].x());
 		}
 	const float middle = std::max(0.0f, out.lower[2].y() - out.upper[2].y());
-	out.upperTeeth = std::min(kUpperTeeth * width, kUpperTeethOfGap * middle);
+	out.upperTeeth = std::max(0.0f, std::min(kUpperTeeth * width, kUpperTeethOfGap * middle) - seenTeeth);
 	out.lowerTeeth = std::min(kLowerTeeth * width, kLowerTeethOfGap * middle);
 
 	// The colours follow the face's own: its mean albedo lit from the front. Texels no frame saw
@@ -305,10 +330,12 @@ void FaceLayerBuilder::setMouthInterior(const render::Camera &camera, const fit:
 	const Eigen::Vector3f lit =
 		skin_.cwiseProduct(render::shade(appearance.lighting, Eigen::Vector3f(0.0f, 0.0f, -1.0f))).cwiseMax(0.0f);
 	const float luma = 0.299f * lit.x() + 0.587f * lit.y() + 0.114f * lit.z();
-	// Teeth a little brighter than the skin and less saturated; the cavity a dark red of it.
+	// Teeth a little brighter than the skin and less saturated; the cavity a dark red of it, the
+	// tongue a redder one.
 	const float teeth = std::clamp(1.15f * luma + 0.15f, 0.0f, 0.95f);
 	out.teeth = Eigen::Vector3f(0.88f * teeth, 0.95f * teeth, teeth);
 	out.cavity = Eigen::Vector3f(0.12f * lit.z(), 0.12f * lit.y(), 0.30f * lit.x());
+	out.tongue = Eigen::Vector3f(0.20f * lit.z(), 0.22f * lit.y(), 0.50f * lit.x());
 }
 
 } // namespace moodcam::composite

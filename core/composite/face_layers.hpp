@@ -2,6 +2,7 @@
 #pragma once
 
 #include "core/composite/compositor.hpp"
+#include "core/face/face_types.hpp"
 #include "core/fit/face_model.hpp"
 #include "core/fit/posed_face.hpp"
 #include "core/transform/transform_result.hpp"
@@ -37,15 +38,19 @@ public:
 	// Poses the source (transform.source) and target (transform.expression) meshes in the
 	// transform's pose for `identity`, and sets the region around the target mesh's projection
 	// (with the source holes), padded by 2^levels pixels. False when the face projects nowhere
-	// in the frame (behind the camera or outside it). No heap.
+	// in the frame (behind the camera or outside it). `seen`, when given, are the landmarks found
+	// in the frame composited: the drawn mouth interior sits between its inner lips as the warp
+	// moves them. `neutral`, the person's learnt neutral, lays both meshes on the face seen (see
+	// PosedFace::pose). No heap.
 	bool build(const fit::IdentityVector &identity, const transform::TransformResult &transform, const fit::Appearance &appearance,
-		   unsigned appearanceGeneration, float fade, FaceLayers &out) noexcept;
+		   unsigned appearanceGeneration, float fade, FaceLayers &out, const Landmarks *seen = nullptr,
+		   const fit::LandmarkOffsets *neutral = nullptr) noexcept;
 
 	const FaceHoles &holes() const noexcept { return holes_; }
 
 private:
 	void setMouthInterior(const render::Camera &camera, const fit::Appearance &appearance, unsigned appearanceGeneration,
-			      MouthInterior &out) noexcept;
+			      const Landmarks *seen, MouthInterior &out) noexcept;
 
 	const fit::FaceModel *model_ = nullptr;
 	CompositorSettings settings_;

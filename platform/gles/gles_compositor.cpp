@@ -153,6 +153,13 @@ uniform vec2 uMouthLower[5];
 uniform vec2 uTeethPx; // upper, lower
 uniform vec3 uTeethColour; // B, G, R
 uniform vec3 uCavityColour;
+uniform vec3 uTongueColour;
+float lipSlope(vec2 lip[5], int i)
+{
+	int a = max(i - 1, 0), b = min(i + 1, 4);
+	float du = lip[b].x - lip[a].x;
+	return du > 1e-6 ? (lip[b].y - lip[a].y) / du : 0.0;
+}
 float lipHeight(vec2 lip[5], float u)
 {
 	if (u <= lip[0].x)
@@ -160,24 +167,35 @@ float lipHeight(vec2 lip[5], float u)
 	for (int i = 1; i < 5; ++i)
 		if (u <= lip[i].x) {
 			float span = lip[i].x - lip[i - 1].x;
-			float f = span > 1e-6 ? (u - lip[i - 1].x) / span : 1.0;
-			return lip[i - 1].y + f * (lip[i].y - lip[i - 1].y);
+			if (!(span > 1e-6))
+				return lip[i].y;
+			float t = (u - lip[i - 1].x) / span, t2 = t * t, t3 = t2 * t;
+			return (2.0 * t3 - 3.0 * t2 + 1.0) * lip[i - 1].y + (t3 - 2.0 * t2 + t) * span * lipSlope(lip, i - 1) +
+			       (3.0 * t2 - 2.0 * t3) * lip[i].y + (t3 - t2) * span * lipSlope(lip, i);
 		}
 	return lip[4].y;
 }
 vec3 mixMouthInterior(vec3 c, float w)
 {
+	const float kEdgePx = 1.5;
 	vec2 d = vec2(ivec2(gl_FragCoord.xy) + uRegionOrigin) - uMouthOrigin;
 	float u = dot(d, uMouthAxis), v = uMouthAxis.x * d.y - uMouthAxis.y * d.x;
-	float below = v - lipHeight(uMouthUpper, u), above = lipHeight(uMouthLower, u) - v;
-	float inside = clamp(below + 0.5, 0.0, 1.0) * clamp(above + 0.5, 0.0, 1.0);
+	float top = lipHeight(uMouthUpper, u), bottom = lipHeight(uMouthLower, u);
+	float below = v - top, above = bottom - v;
+	float inside = clamp(below / kEdgePx + 0.5, 0.0, 1.0) * clamp(above / kEdgePx + 0.5, 0.0, 1.0);
 	float width = uMouthUpper[4].x;
-	float reach = width > 0.0 ? clamp(3.0 * min(u, width - u) / width, 0.0, 1.0) : 0.0;
+	float side = width > 0.0 ? clamp(2.0 * min(u, width - u) / width, 0.0, 1.0) : 0.0;
+	float reach = clamp(1.5 * side, 0.0, 1.0);
 	vec2 teeth = reach * uTeethPx;
 	float upperTooth = clamp(teeth.x - below + 0.5, 0.0, 1.0), lowerTooth = clamp(teeth.y - above + 0.5, 0.0, 1.0);
 	float shadow = 0.7 + 0.3 * clamp(teeth.x > 0.0 ? 2.0 * below / teeth.x : 0.0, 0.0, 1.0);
 	float t = clamp(upperTooth + lowerTooth, 0.0, 1.0);
-	vec3 drawn = uCavityColour + t * ((upperTooth >= lowerTooth ? shadow : 1.0) * uTeethColour - uCavityColour);
+	float gap = max(bottom - top, 1.0);
+	float depth = smoothstep(0.0, 1.0, min(below, above) / (0.5 * gap));
+	float light = (1.0 - 0.55 * depth) * (0.55 + 0.45 * side);
+	float tongue = smoothstep(0.0, 1.0, 2.0 * side - 0.6) * smoothstep(0.0, 1.0, (0.45 * gap - (above - teeth.y)) / (0.15 * gap));
+	vec3 cavity = (1.6 * light) * uCavityColour + tongue * (0.35 * light) * uTongueColour;
+	vec3 drawn = cavity + t * ((upperTooth >= lowerTooth ? shadow : 1.0) * uTeethColour - cavity);
 	return c + uMouthAmount * min(w, 1.0) * inside * (drawn - c);
 }
 )";
@@ -511,6 +529,7 @@ Status GlesCompositor::createPrograms()
 		p->teethPx = glGetUniformLocation(p->id, "uTeethPx");
 		p->teethColour = glGetUniformLocation(p->id, "uTeethColour");
 		p->cavityColour = glGetUniformLocation(p->id, "uCavityColour");
+		p->tongueColour = glGetUniformLocation(p->id, "uTongueColour");
 	}
 	glUseProgram(0);
 	return Status::ok();
@@ -853,6 +872,7 @@ void GlesCompositor::setMouthUniforms(const Program &p, const MouthInterior &m, 
 	glUniform2f(p.teethPx, m.upperTeeth, m.lowerTeeth);
 	glUniform3f(p.teethColour, m.teeth.x(), m.teeth.y(), m.teeth.z());
 	glUniform3f(p.cavityColour, m.cavity.x(), m.cavity.y(), m.cavity.z());
+	glUniform3f(p.tongueColour, m.tongue.x(), m.tongue.y(), m.tongue.z());
 }
 
 void GlesCompositor::drawLayers(const FaceLayers &layers, const PixelRect &window) noexcept

@@ -55,7 +55,7 @@ private:
 		// Uniform locations, -1 where the program has no such uniform.
 		GLint targetCamera = -1, viewportPx = -1, depth = -1, lighting = -1, sourceCamera = -1, sampleBounds = -1,
 		      regionOrigin = -1, coarseSize = -1, fade = -1, mouthAmount = -1, mouthOrigin = -1, mouthAxis = -1, mouthUpper = -1,
-		      mouthLower = -1, teethPx = -1, teethColour = -1, cavityColour = -1;
+		      mouthLower = -1, teethPx = -1, teethColour = -1, cavityColour = -1, tongueColour = -1;
 	};
 	struct Level {
 		int width = 0, height = 0; // allocated: the frame's size at this level

@@ -34,6 +34,7 @@ constexpr bool kSanitized = true;
 constexpr bool kSanitized = false;
 #endif
 constexpr int kFrames = 120;
+constexpr std::size_t kFadeFrames = 15; // longer than config/moodcam.toml's 300 ms fade at 30 fps
 
 std::unique_ptr<Stage> landmarkStage(int width, int height)
 {
@@ -66,8 +67,10 @@ double correlationOf(const std::vector<double> &a, const std::vector<double> &b)
 }
 
 // The mouth's inner opening (mean of the gaps 61/67, 62/66, 63/65) of the tracked weights and of v*
-// in the face model's geometry, as a share of its inter-ocular distance, per composited trace row.
-void traceOpenings(const fit::FaceModel &model, const std::string &trace, std::vector<double> &tracked, std::vector<double> &mapped)
+// in the face model's geometry, as a share of its inter-ocular distance, per composited trace row,
+// and the frame number of each.
+void traceOpenings(const fit::FaceModel &model, const std::string &trace, std::vector<double> &tracked, std::vector<double> &mapped,
+		   std::vector<int> &frames)
 {
 	std::ifstream in(trace);
 	std::string line;
@@ -98,7 +101,7 @@ void traceOpenings(const fit::FaceModel &model, const std::string &trace, std::v
 		own[j] = column(model.expressionNames[j]);
 		target[j] = column("mapped_" + model.expressionNames[j]);
 	}
-	const std::size_t reason = column("reason");
+	const std::size_t reason = column("reason"), frame = column("frame");
 	while (std::getline(in, line)) {
 		std::vector<std::string> f;
 		for (std::stringstream ss(line); std::getline(ss, line, ',');)
@@ -111,6 +114,7 @@ void traceOpenings(const fit::FaceModel &model, const std::string &trace, std::v
 			a += perWeight[j] * std::stod(f[own[j]]), b += perWeight[j] * std::stod(f[target[j]]);
 		tracked.push_back(a);
 		mapped.push_back(b);
+		frames.push_back(std::stoi(f[frame]));
 	}
 }
 
@@ -229,16 +233,26 @@ TEST(CompositeAcceptance, LipsStayOnTheUserAndOnlyTheFaceChanges)
 		std::printf("%s: %g frames changed; lips: mean %.2f %% of the IOD, worst frame %.2f %%; PSNR outside the face box: worst "
 			    "frame %.1f dB (outside the landmarks' box: %.1f dB)\n",
 			    expression, changedFrames, 100.0 * lipMean, 100.0 * lipWorst, psnrWorst, psnrLandmarkBoxWorst);
-		double diff = 0.0;
-		for (std::size_t k = 0; k < openIn.size(); ++k)
-			diff += (openOut[k] - openIn[k]) / openIn.size();
-		const double correlation = correlationOf(openIn, openOut);
-		std::printf("%s: inner-lip opening, output minus input: mean %.2f %% of the IOD; correlation %.3f over %zu frames\n",
-			    expression, 100.0 * diff, correlation, openIn.size());
 		// The same in the geometry the compositor is given: v* against the tracked weights.
 		std::vector<double> tracked, mapped;
-		traceOpenings(*model, dir / "trace.csv", tracked, mapped);
+		std::vector<int> compositedFrames;
+		traceOpenings(*model, dir / "trace.csv", tracked, mapped, compositedFrames);
 		ASSERT_GE(tracked.size(), static_cast<std::size_t>(kFrames / 2));
+		// On the output, the frames with the whole effect: composited, past the fade-in (300 ms).
+		// The calibration's original frames and the fade would add a step no speech made.
+		std::vector<double> fullIn, fullOut;
+		for (std::size_t k = kFadeFrames; k < compositedFrames.size(); ++k)
+			if (compositedFrames[k] >= 0 && compositedFrames[k] < static_cast<int>(openIn.size())) {
+				fullIn.push_back(openIn[static_cast<std::size_t>(compositedFrames[k])]);
+				fullOut.push_back(openOut[static_cast<std::size_t>(compositedFrames[k])]);
+			}
+		ASSERT_GE(fullIn.size(), static_cast<std::size_t>(kFrames / 3));
+		double diff = 0.0;
+		for (std::size_t k = 0; k < fullIn.size(); ++k)
+			diff += (fullOut[k] - fullIn[k]) / static_cast<double>(fullIn.size());
+		const double correlation = correlationOf(fullIn, fullOut);
+		std::printf("%s: inner-lip opening, output minus input: mean %.2f %% of the IOD; correlation %.3f over %zu frames\n",
+			    expression, 100.0 * diff, correlation, fullIn.size());
 		double geometricDiff = 0.0;
 		for (std::size_t k = 0; k < tracked.size(); ++k)
 			geometricDiff += (mapped[k] - tracked[k]) / tracked.size();
@@ -251,12 +265,13 @@ TEST(CompositeAcceptance, LipsStayOnTheUserAndOnlyTheFaceChanges)
 		// In the geometry every target holds it exactly, speech on top of the target's own opening.
 		EXPECT_GE(geometricCorrelation, 0.99) << "v*'s inner-lip opening against the tracked one";
 		// Angry and surprised open the mouth by their own amount (a snarl, a dropped jaw; their floors)
-		// and show the drawn interior. On their output the network reads the inner lips poorly
-		// (correlation about 0.45): measured and shown, held only to opening the mouth, never closing it.
+		// and show the drawn interior: the mean difference is that opening, not the speech's. The
+		// speech still moves the drawn mouth, which the network reads less surely than real lips.
 		const bool opensTheMouth = std::string(expression) == "angry" || std::string(expression) == "surprised";
 		if (opensTheMouth) {
 			EXPECT_GE(geometricDiff, 0.05) << "the target opens the mouth";
 			EXPECT_GE(diff, -0.01) << "the target never closes the mouth";
+			EXPECT_GE(correlation, 0.8) << "inner-lip opening of the output against the input's";
 		} else {
 			EXPECT_LE(std::fabs(geometricDiff), 0.03) << "v*'s inner-lip opening, minus the tracked one, mean over frames";
 			EXPECT_GE(correlation, 0.9) << "inner-lip opening of the output against the input's";

@@ -181,14 +181,14 @@ TEST(FaceLayerBuilder, DrawsAMouthInteriorOnlyWhereTheTargetOpensTheMouthPastThe
 	ASSERT_GE(smile, 0);
 	FaceLayers layers;
 
-	// The lining: weight 1 on the hole loop, 0 on the inner-lip landmarks and on the skin.
+	// The lining: weight 1 on the hole loop and the inner lips, 0 on the outer lips and the skin.
 	transform::TransformResult t = frontalFace();
 	ASSERT_TRUE(builder.build(fit::IdentityVector::Zero(), t, appearance, 1, 1.0f, layers));
 	ASSERT_EQ(layers.mouthLining.size(), static_cast<std::size_t>(model->vertexCount));
 	for (int v : builder.holes().mouth)
 		EXPECT_EQ(layers.mouthLining[v], 1.0f) << "hole vertex " << v;
 	for (int i = 60; i <= 67; ++i)
-		EXPECT_EQ(layers.mouthLining[model->landmarkVertices[i]], 0.0f) << "landmark " << i;
+		EXPECT_GT(layers.mouthLining[model->landmarkVertices[i]], 0.0f) << "landmark " << i;
 	for (int i : { 8, 30, 48, 51, 54, 57 }) // chin, nose, outer lips
 		EXPECT_EQ(layers.mouthLining[model->landmarkVertices[i]], 0.0f) << "landmark " << i;
 	EXPECT_EQ(layers.mouth.amount, 0.0f) << "the same face: nothing drawn";
@@ -221,7 +221,13 @@ TEST(FaceLayerBuilder, DrawsAMouthInteriorOnlyWhereTheTargetOpensTheMouthPastThe
 	const auto at = [&](float u, float v) { return mouthInteriorAt(m, m.origin + u * across + v * down); };
 	const float middle = m.upper[2].x(), upper = m.upper[2].y(), lower = m.lower[2].y();
 	EXPECT_EQ(at(middle, 0.5f * (upper + lower)).w(), 1.0f);
-	EXPECT_NEAR(luma(at(middle, 0.5f * (upper + lower)).head<3>()), luma(m.cavity), 1e-5f);
+	// Dark in the middle, darker than just inside the lips towards a corner, where the light falls in.
+	const float deep = luma(at(middle, 0.5f * (upper + lower)).head<3>());
+	EXPECT_LT(deep, 0.15f);
+	const float quarter = m.upper[1].x();
+	const float nearLip = luma(at(quarter, m.upper[1].y() + m.upperTeeth + 1.0f).head<3>());
+	EXPECT_GT(at(quarter, m.upper[1].y() + m.upperTeeth + 1.0f).w(), 0.99f);
+	EXPECT_GT(nearLip, deep);
 	EXPECT_GT(luma(at(middle, upper + 0.5f * m.upperTeeth).head<3>()), 0.5f) << "an upper tooth";
 	EXPECT_EQ(at(middle, upper - 2.0f).w(), 0.0f) << "above the upper lip";
 	EXPECT_EQ(at(middle, lower + 2.0f).w(), 0.0f) << "below the lower lip";
@@ -230,6 +236,66 @@ TEST(FaceLayerBuilder, DrawsAMouthInteriorOnlyWhereTheTargetOpensTheMouthPastThe
 	t.source(jaw) = 0.8f;
 	ASSERT_TRUE(builder.build(fit::IdentityVector::Zero(), t, appearance, 1, 1.0f, layers));
 	EXPECT_EQ(layers.mouth.amount, 0.0f);
+}
+
+// The landmarks of a posed mesh, as the camera of `t` sees them.
+Landmarks projectedLandmarks(const fit::FaceModel &model, const transform::TransformResult &t, const fit::ExpressionVector &v)
+{
+	fit::PosedFace posed;
+	EXPECT_TRUE(posed.configure(model).isOk());
+	fit::FitResult pose;
+	pose.rotation = t.rotation, pose.translation = t.translation, pose.focalPx = t.focalPx;
+	posed.pose(fit::IdentityVector::Zero(), v, pose);
+	const render::Camera camera = fit::PosedFace::camera(pose, kW, kH);
+	Landmarks l {};
+	for (int i = 0; i < kNumLandmarks; ++i) {
+		const Eigen::Vector3f &p = posed.positions()[static_cast<std::size_t>(model.landmarkVertices[i])];
+		l[static_cast<std::size_t>(i)] = { camera.focalPx * p.x() / p.z() + camera.cx, camera.focalPx * p.y() / p.z() + camera.cy };
+	}
+	return l;
+}
+
+TEST(FaceLayerBuilder, TheDrawnInteriorSitsBetweenTheLipsTheCameraSaw)
+{
+	const auto model = loadModel();
+	REQUIRE_MODEL(model);
+	FaceLayerBuilder builder;
+	ASSERT_TRUE(builder.configure(*model, { kW, kH, 5 }).isOk());
+	const fit::Appearance appearance = flatAppearance();
+	const int jaw = model->expressionIndex("jawOpen");
+	ASSERT_GE(jaw, 0);
+	transform::TransformResult t = frontalFace();
+	t.expression(jaw) = 0.8f;
+	FaceLayers layers;
+	ASSERT_TRUE(builder.build(fit::IdentityVector::Zero(), t, appearance, 1, 1.0f, layers));
+	const MouthInterior own = layers.mouth;
+	ASSERT_EQ(own.amount, 1.0f);
+
+	// Seen where the source mesh lies: the same interior.
+	Landmarks seen = projectedLandmarks(*model, t, t.source);
+	ASSERT_TRUE(builder.build(fit::IdentityVector::Zero(), t, appearance, 1, 1.0f, layers, &seen));
+	for (int i = 0; i < kMouthLipPoints; ++i) {
+		EXPECT_NEAR(layers.mouth.upper[i].y(), own.upper[i].y(), 0.05f) << i;
+		EXPECT_NEAR(layers.mouth.lower[i].y(), own.lower[i].y(), 0.05f) << i;
+	}
+	EXPECT_NEAR(layers.mouth.upperTeeth, own.upperTeeth, 0.05f);
+
+	// The camera saw the lips parted, teeth between lips the fit closed: the lower lip 4 px lower.
+	// The interior reaches down to the lower lip as the warp moves it.
+	for (int i : { 65, 66, 67 })
+		seen[static_cast<std::size_t>(i)].y += 4.0f;
+	ASSERT_TRUE(builder.build(fit::IdentityVector::Zero(), t, appearance, 1, 1.0f, layers, &seen));
+	EXPECT_NEAR(layers.mouth.lower[2].y(), own.lower[2].y() + 4.0f, 0.1f);
+	EXPECT_NEAR(layers.mouth.upper[2].y(), own.upper[2].y(), 0.1f);
+	const float teeth = layers.mouth.upperTeeth;
+	ASSERT_GT(teeth, 3.0f);
+	// And the upper lip 3 px higher: the teeth seen on the upper lip take 3 px of the drawn ones,
+	// and the cavity starts below them, where it did.
+	for (int i : { 61, 62, 63 })
+		seen[static_cast<std::size_t>(i)].y -= 3.0f;
+	ASSERT_TRUE(builder.build(fit::IdentityVector::Zero(), t, appearance, 1, 1.0f, layers, &seen));
+	EXPECT_NEAR(layers.mouth.upper[2].y(), own.upper[2].y(), 0.1f);
+	EXPECT_NEAR(layers.mouth.upperTeeth, teeth - 3.0f, 0.1f);
 }
 
 // Records what the stage asks of it.
