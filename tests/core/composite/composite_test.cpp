@@ -4,6 +4,8 @@
 #include "core/composite/face_layers.hpp"
 #include "core/nn/model_file.hpp"
 
+#include "tests/support/shipped_face_model.hpp"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -14,17 +16,10 @@
 namespace moodcam::composite {
 namespace {
 
-const std::string kFaceModel = std::string(MOODCAM_MODEL_DIR) + "/face_model.mcm";
+const std::string &kFaceModel = test::kShippedFaceModel;
 constexpr int kW = 640, kH = 480;
 
-std::unique_ptr<fit::FaceModel> loadModel()
-{
-	if (!std::filesystem::exists(kFaceModel))
-		return nullptr;
-	auto file = nn::ModelFile::readFile(kFaceModel);
-	auto model = file ? fit::FaceModel::load(*file) : Result<fit::FaceModel>(file.status());
-	return model ? std::make_unique<fit::FaceModel>(std::move(*model)) : nullptr;
-}
+std::unique_ptr<fit::FaceModel> loadModel() { return test::loadShippedFaceModel(); }
 
 #define REQUIRE_MODEL(model)                                                                                                               \
 	if (!(model))                                                                                                                      \

@@ -6,6 +6,8 @@
 #include "tests/support/alloc_counter.hpp"
 #include "tools/synth/synthetic_face.hpp"
 
+#include "tests/support/shipped_face_model.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -15,17 +17,10 @@
 namespace moodcam::fit {
 namespace {
 
-const std::string kFaceModel = std::string(MOODCAM_MODEL_DIR) + "/face_model.mcm";
+const std::string &kFaceModel = test::kShippedFaceModel;
 constexpr int kW = 640, kH = 480;
 
-std::unique_ptr<FaceModel> loadModel()
-{
-	if (!std::filesystem::exists(kFaceModel))
-		return nullptr;
-	auto file = nn::ModelFile::readFile(kFaceModel);
-	auto model = file ? FaceModel::load(*file) : Result<FaceModel>(file.status());
-	return model ? std::make_unique<FaceModel>(std::move(*model)) : nullptr;
-}
+std::unique_ptr<FaceModel> loadModel() { return test::loadShippedFaceModel(); }
 
 // Skin with a gentle pattern in UV space, and a key light from the upper left over a soft fill.
 Appearance knownAppearance()

@@ -3,25 +3,17 @@
 #include "core/fit/landmark_spread.hpp"
 
 #include "core/fit/posed_face.hpp"
-#include "core/nn/model_file.hpp"
+
+#include "tests/support/shipped_face_model.hpp"
 
 #include <gtest/gtest.h>
-
-#include <filesystem>
 
 namespace moodcam::fit {
 namespace {
 
-const std::string kFaceModel = std::string(MOODCAM_MODEL_DIR) + "/face_model.mcm";
+const std::string &kFaceModel = test::kShippedFaceModel;
 
-std::unique_ptr<FaceModel> loadModel()
-{
-	if (!std::filesystem::exists(kFaceModel))
-		return nullptr;
-	auto file = nn::ModelFile::readFile(kFaceModel);
-	auto model = file ? FaceModel::load(*file) : Result<FaceModel>(file.status());
-	return model ? std::make_unique<FaceModel>(std::move(*model)) : nullptr;
-}
+std::unique_ptr<FaceModel> loadModel() { return test::loadShippedFaceModel(); }
 
 #define REQUIRE_MODEL(m)                                                                                                                   \
 	if (!(m))                                                                                                                          \
