@@ -31,7 +31,7 @@ else()
 endif()
 # Named, not computed: dpkg-shlibdeps cannot read a cross sysroot.
 set(CPACK_DEBIAN_PACKAGE_DEPENDS
-  "libc6 (>= 2.36), libstdc++6 (>= 12), libopencv-core406, libopencv-imgproc406, libopencv-imgcodecs406, libopencv-videoio406, libopencv-objdetect406, libopencv-dnn406, opencv-data, libsystemd0, libgpiod2, adduser")
+  "libc6 (>= 2.36), libstdc++6 (>= 12), libopencv-core406, libopencv-imgproc406, libopencv-imgcodecs406, libopencv-videoio406, libopencv-objdetect406, libopencv-dnn406, opencv-data, libsystemd0, libgpiod2, libcamera0.0.3, libdrm2, libegl1, libgbm1, libgles2, libtomlplusplus3, adduser")
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "v4l2loopback-dkms")
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
   ${PROJECT_SOURCE_DIR}/packaging/conffiles ${PROJECT_SOURCE_DIR}/packaging/postinst ${PROJECT_SOURCE_DIR}/packaging/prerm)
