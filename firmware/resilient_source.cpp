@@ -87,8 +87,13 @@ ReadResult ResilientSource::readInner(const ImageView &dst, std::int64_t nowNs) 
 	if (r == ReadResult::End)
 		return r;
 	error_.set("%s", inner_->lastError());
-	if (!policy_.onFailure(nowNs))
-		return r; // a hiccup: the loop counts it
+	if (!policy_.onFailure(nowNs)) {
+		// A hiccup: the loop counts it. At the camera's pace, one per frame time: a device that is
+		// gone fails every call at once (ENODEV), and would spend the loop's error budget in a
+		// millisecond, long before the stall that makes it lost.
+		waitForSlot(nowNs);
+		return r;
+	}
 	char detail[300];
 	std::snprintf(detail, sizeof detail, "%s", *inner_->lastError() ? inner_->lastError() : "no frames");
 	inner_.reset(); // release the device so a replug can take it
@@ -125,14 +130,19 @@ void ResilientSource::tryReopen(std::int64_t nowNs) noexcept
 	policy_.onReopenFailed(nowNs);
 }
 
-ReadResult ResilientSource::fillLost(const ImageView &dst, std::int64_t nowNs) noexcept
+void ResilientSource::waitForSlot(std::int64_t nowNs) noexcept
 {
-	// Frames at the camera's rate, so the call (and the watchdog) sees a steady stream.
 	if (nextSlotNs_ < 0 || nextSlotNs_ < nowNs - periodNs_)
 		nextSlotNs_ = nowNs;
 	while (!interrupted_.load(std::memory_order_relaxed) && clock_.nowNs() < nextSlotNs_)
 		clock_.sleepUntilNs(std::min(nextSlotNs_, clock_.nowNs() + kSliceNs));
 	nextSlotNs_ += periodNs_;
+}
+
+ReadResult ResilientSource::fillLost(const ImageView &dst, std::int64_t nowNs) noexcept
+{
+	// Frames at the camera's rate, so the call (and the watchdog) sees a steady stream.
+	waitForSlot(nowNs);
 	lastNs_ = clock_.nowNs();
 	if (policy_.lostFrame(nowNs) == LostFrame::LastGood && last_.view().sameShape(dst)) {
 		copyImage(last_.view(), dst);

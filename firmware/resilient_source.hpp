@@ -49,6 +49,7 @@ public:
 private:
 	ReadResult readInner(const ImageView &dst, std::int64_t nowNs) noexcept;
 	ReadResult fillLost(const ImageView &dst, std::int64_t nowNs) noexcept;
+	void waitForSlot(std::int64_t nowNs) noexcept; // until the next frame time at the camera's rate
 	void tryReopen(std::int64_t nowNs) noexcept;
 	void setLost(bool lost, const char *detail) noexcept;
 

@@ -17,6 +17,7 @@ constexpr std::int64_t kMs = 1'000'000;
 struct World {
 	ManualClock clock;
 	bool plugged = true;
+	bool failsAtOnce = false; // unplugged, every call fails at once (a real driver's ENODEV), not after a frame time
 	int opens = 0;
 	int frames = 0; // delivered so far, stamped into pixel 0
 };
@@ -36,6 +37,10 @@ public:
 	const SourceInfo &info() const noexcept override { return info_; }
 	ReadResult read(const ImageView &dst) noexcept override
 	{
+		if (!w_.plugged && w_.failsAtOnce) {
+			error_ = "camera '/dev/video0' was unplugged (VIDIOC_DQBUF: No such device)";
+			return ReadResult::Error;
+		}
 		w_.clock.sleepUntilNs(w_.clock.nowNs() + 33 * kMs); // a sensor's frame time
 		if (!w_.plugged) {
 			error_ = "camera '/dev/video0' was unplugged";
@@ -104,6 +109,28 @@ TEST(ResilientSource, UnplugHoldsTheLastFrameThenTheCardAtTheFrameRate)
 	// Reopen attempts back off: 250 ms, then 500, 1000 (3 s of loss: 3 or 4 attempts).
 	EXPECT_GE(r.source.reopenAttempts(), 3);
 	EXPECT_LE(r.source.reopenAttempts(), 4);
+}
+
+TEST(ResilientSource, ADeviceGoneThatFailsAtOnceStillTakesTheStallToBeLost)
+{
+	// vivid unbound under a reading firmware: every DQBUF fails at once with ENODEV. The loop would
+	// take 100 such errors in a row as fatal; at the camera's pace the stall is reached first.
+	Rig r;
+	ASSERT_TRUE(r.source.open());
+	ASSERT_EQ(r.read(), ReadResult::Frame);
+	r.world.plugged = false;
+	r.world.failsAtOnce = true;
+	const std::int64_t t0 = r.world.clock.nowNs();
+	int errors = 0;
+	while (errors < 200 && r.read() == ReadResult::Error) // bounded: unpaced, no time would pass
+		++errors;
+	const double ms = static_cast<double>(r.world.clock.nowNs() - t0) * 1e-6;
+	EXPECT_GE(errors, 13);
+	EXPECT_LE(errors, 17) << "far below the loop's 100";
+	EXPECT_GE(ms, 450.0);
+	EXPECT_LE(ms, 600.0);
+	EXPECT_TRUE(r.lost.load());
+	EXPECT_EQ(r.log.events().back().first, ServiceEvent::CameraLost);
 }
 
 TEST(ResilientSource, ReplugBringsTheCameraBack)
