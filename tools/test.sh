@@ -26,3 +26,10 @@ MOODCAM_QEMU_CPU=cortex-a76 ctest --preset aarch64 -R '^(ColorConvert|ReferenceK
 
 echo "== aarch64: Debian package"
 bash tests/packaging/check_deb.sh build/aarch64 arm64
+
+# Real drivers and real systemd: the native .deb in a Debian 12 VM under qemu TCG (tools/vm/).
+# 77: the VM cannot run on this machine, and run.sh says why.
+echo "== the device suite in a VM"
+rc=0
+bash tools/vm/run.sh build/native || rc=$?
+[[ $rc -eq 0 || $rc -eq 77 ]] || exit "$rc"

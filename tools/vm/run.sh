@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# The device suite end to end: the firmware's .deb built from a finished native build, a Debian 12
+# VM image with the kernel's real drivers (cached outside the checkout, so a fresh clone on the same
+# machine reuses it), one boot under qemu TCG running tools/vm/suite.sh, and the results brought
+# back and checked here.
+#
+# Usage: tools/vm/run.sh [BUILD_DIR]      (default build/native)
+#   MOODCAM_VM_CACHE   where the image is kept (default /var/cache/moodcam-vm)
+# Exit: 0 all cases passed or skipped, 1 a case failed, 77 the VM cannot run here (said why).
+set -euo pipefail
+cd "$(dirname "$(readlink -f "${BASH_SOURCE[0]}")")/../.."
+build="${1:-build/native}"
+cache="${MOODCAM_VM_CACHE:-/var/cache/moodcam-vm}"
+say() { printf 'vm: %s\n' "$*"; }
+
+if [[ $(id -u) -ne 0 ]]; then
+    say "SKIP: the VM image needs root (mmdebstrap's root mode keeps file owners)"
+    exit 77
+fi
+if ! command -v cpack >/dev/null || ! command -v dpkg-deb >/dev/null; then
+    say "SKIP: cpack or dpkg-deb is not installed"
+    exit 77
+fi
+started=$(date +%s)
+bash tools/vm/image.sh "$cache"
+
+share="$build/vm"
+rm -rf "$share" && mkdir -p "$share"
+(cd "$build" && cpack -G DEB -B "$PWD/vm/deb" >/dev/null)
+deb="$(ls "$share"/deb/moodcam_*_amd64.deb | head -1)"
+cp "$deb" "$share/moodcam.deb"
+rm -rf "$share/deb"
+cp tools/vm/suite.sh "$share/suite.sh"
+booted=$(date +%s)
+set +e
+bash tools/vm/boot.sh "$cache" "$share" 900
+rc=$?
+set -e
+[[ $rc -eq 77 ]] && exit 77
+
+# What the host can judge better than the VM: the frames read from vivid show its test pattern
+# (colour bars, dark to bright), not a blank or torn buffer.
+results="$share/results.txt"
+touch "$results"
+frame="$(ls "$share"/frames/*.png 2>/dev/null | tail -1)"
+if [[ -n "$frame" ]] && command -v ffmpeg >/dev/null; then
+    range="$(ffmpeg -v error -i "$frame" -vf "signalstats,metadata=print:file=-" -f null - 2>/dev/null |
+        awk -F= '/YMIN=/{lo=$2} /YMAX=/{hi=$2} END{print hi - lo}')"
+    if [[ "${range:-0}" -gt 150 ]]; then
+        echo "PASS vivid_frames: the last frame read back spans luma $range levels (vivid's colour bars)" >>"$results"
+    else
+        echo "FAIL vivid_frames: the last frame read back spans only ${range:-0} luma levels" >>"$results"
+    fi
+fi
+echo
+say "results ($(grep -c '^PASS' "$results") passed, $(grep -c '^FAIL' "$results") failed, $(grep -c '^SKIP' "$results") skipped;" \
+    "image $((booted - started)) s, boot and suite $(($(date +%s) - booted)) s; logs in $share/logs):"
+cat "$results"
+if [[ $rc -ne 0 ]] || grep -q '^FAIL' "$results" || ! grep -q '^PASS' "$results"; then
+    say "FAILED (suite exit $rc)"
+    exit 1
+fi
