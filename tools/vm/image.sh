@@ -86,6 +86,16 @@ if [[ -f $OUT/stamp && -f $OUT/rootfs.img && -f $OUT/vmlinuz && -f $OUT/initrd.i
 fi
 
 # --- root file system -------------------------------------------------------------------------------
+# mmdebstrap's root mode mounts /proc, /sys and /dev in the chroot: a container without
+# CAP_SYS_ADMIN cannot, and then there is no image to boot here (77: skipped, with the reason).
+probe="$(mktemp -d)"
+if ! mount -t tmpfs moodcam-probe "$probe" 2>/dev/null; then
+    rmdir "$probe"
+    say "SKIP: this machine cannot mount file systems (no CAP_SYS_ADMIN), which mmdebstrap needs for the image"
+    exit 77
+fi
+umount "$probe" && rmdir "$probe"
+
 readonly ROOT="$OUT/rootfs.tmp"
 cleanup() { rm -rf "$ROOT" "$OUT/rootfs.img.tmp"; }
 trap cleanup EXIT

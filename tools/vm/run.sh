@@ -22,7 +22,9 @@ if ! command -v cpack >/dev/null || ! command -v dpkg-deb >/dev/null; then
     exit 77
 fi
 started=$(date +%s)
-bash tools/vm/image.sh "$cache"
+rc=0
+bash tools/vm/image.sh "$cache" || rc=$?
+[[ $rc -eq 0 ]] || exit "$rc"
 
 share="$build/vm"
 rm -rf "$share" && mkdir -p "$share"
