@@ -54,6 +54,16 @@ if [[ -n "$frame" ]] && command -v ffmpeg >/dev/null; then
         echo "FAIL vivid_frames: the last frame read back spans only ${range:-0} luma levels" >>"$results"
     fi
 fi
+# The frames the loopback's reader took are the test pattern the firmware wrote, not a blank
+# buffer: YUYV's luma bytes (every other one) span most of the range.
+if [[ -s "$share/loopback.yuyv" ]]; then
+    span="$(head -c $((640 * 480 * 2)) "$share/loopback.yuyv" | od -An -v -tu1 -w2 | awk '{if (NR == 1 || $1 < lo) lo = $1; if ($1 > hi) hi = $1} END {print hi - lo}')"
+    if [[ "${span:-0}" -gt 150 ]]; then
+        echo "PASS loopback_frames: the first frame the reader took spans luma $span levels (the test pattern)" >>"$results"
+    else
+        echo "FAIL loopback_frames: the first frame the reader took spans only ${span:-0} luma levels" >>"$results"
+    fi
+fi
 echo
 say "results ($(grep -c '^PASS' "$results") passed, $(grep -c '^FAIL' "$results") failed, $(grep -c '^SKIP' "$results") skipped;" \
     "image $((booted - started)) s, boot and suite $(($(date +%s) - booted)) s; logs in $share/logs):"

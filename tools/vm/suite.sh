@@ -106,6 +106,40 @@ else
     fi
 fi
 
+# --- the loopback sink: v4l2loopback (built by dkms for this kernel) with the package's modprobe.d
+# options; the firmware writes, a reader takes frames of the configured format and size.
+if modprobe v4l2loopback >"$logs/loopback.log" 2>&1; then
+    udevadm settle || true
+    loop="$(node_named moodcam)" || loop=""
+    if [[ -z "$loop" ]]; then
+        fail loopback "v4l2loopback loaded, but no node named 'moodcam' (the package's options: $(cat /usr/lib/modprobe.d/moodcam-v4l2loopback.conf 2>/dev/null | grep options))"
+    else
+        moodcam --input test-pattern --size 640x480 --frames 0 --output "v4l2:$loop" >"$logs/loopback.json" 2>>"$logs/loopback.log" &
+        writer=$!
+        sleep 10
+        # exclusive_caps=1: the node offers capture only while a writer has it.
+        fmt="$(v4l2-ctl -d "$loop" --get-fmt-video 2>&1)"
+        rm -f "$out/loopback.yuyv"
+        timeout 60 v4l2-ctl -d "$loop" --stream-mmap --stream-count=5 --stream-to="$out/loopback.yuyv" >>"$logs/loopback.log" 2>&1
+        read_rc=$?
+        alive=no
+        kill -0 "$writer" 2>/dev/null && alive=yes
+        kill -TERM "$writer" 2>/dev/null
+        wait "$writer"
+        writer_rc=$?
+        bytes="$(stat -c %s "$out/loopback.yuyv" 2>/dev/null || echo 0)"
+        wh="$(sed -n 's#.*Width/Height *: *\([0-9]*\)/\([0-9]*\).*#\1x\2#p' <<<"$fmt")"
+        fourcc="$(sed -n "s#.*Pixel Format *: *'\([A-Z0-9]*\)'.*#\1#p" <<<"$fmt")"
+        if [[ $read_rc -eq 0 && "$wh $fourcc" == "640x480 YUYV" && $bytes -eq $((5 * 640 * 480 * 2)) && $alive == yes && $writer_rc -eq 0 ]]; then
+            pass loopback "a reader took 5 frames of 640x480 YUYV ($bytes bytes) from $loop while the firmware wrote; the writer ran on and stopped cleanly"
+        else
+            fail loopback "reader rc $read_rc, format '$wh $fourcc', $bytes bytes, writer alive=$alive rc=$writer_rc (see logs/loopback.log)"
+        fi
+    fi
+else
+    fail loopback "modprobe v4l2loopback: $(tail -2 "$logs/loopback.log" | tr '\n' ' ')"
+fi
+
 # --- systemd: the shipped unit with its hardening reaches READY on the real camera, and the
 # watchdog restarts a stalled process.
 cap="$(node_named vivid-000-vid-cap)" || cap=""
