@@ -17,7 +17,10 @@ struct CnnFaceDetectorSettings {
 	// 32 in 64..1024). The net then runs on the top/left part of that square that holds the region,
 	// rounded up to whole 32-pixel cells. Larger S finds smaller faces and costs ≈ S².
 	int inputSize = 416;
-	float scoreThreshold = 0.5f; // face-api's default
+	// Below face-api's 0.5, which misses turned faces (its own detector misses them too, at 0.34 to
+	// 0.40 on the real test photos). What the lower one adds where there is no face (colour bars at
+	// 0.32) the tracker turns down by the landmarks' plausibility.
+	float scoreThreshold = 0.3f;
 	float iouThreshold = 0.4f; // non-maximum suppression, face-api's value
 	// Run the float reference network instead of the int8 one (checks and tools; it allocates
 	// on its first run).

@@ -3,9 +3,12 @@
 // upstream face-api's own boxes, and refusing bad model files by name.
 #include "core/base/color_convert.hpp"
 #include "core/face/cnn_face_detector.hpp"
+#include "core/face/face_tracker.hpp"
+#include "core/face/landmark_estimator.hpp"
 #include "core/nn/model_file.hpp"
 #include "platform/vision/cascade_face_detector.hpp"
 #include "tests/support/alloc_counter.hpp"
+#include "tests/support/face_photos.hpp"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -140,15 +143,11 @@ protected:
 	}
 };
 
-// face-api's default threshold 0.5 misses three of these 24 faces, as upstream does (two turned
-// faces of sample2, one of sample4); 0.3 finds all of them with one false positive.
-constexpr float kRecallThreshold = 0.3f;
-
 TEST_F(CnnFaceDetectorTest, FindsEveryLargeFaceOfTheRealPhotos)
 {
-	CnnFaceDetectorSettings settings;
-	settings.scoreThreshold = kRecallThreshold;
-	auto cnn = open(settings);
+	// The shipped threshold: face-api's own 0.5 misses three of these 24 faces, as upstream does (two
+	// turned faces of sample2, one of sample4).
+	auto cnn = open();
 	ASSERT_TRUE(cnn);
 	// The cascade as the photo tools run it, searching faces down to 1/8 of the height.
 	auto cascade = CascadeFaceDetector::open(kCascadePath, CascadeSettings { 0.1f, 0.3f, 1.1, 4 });
@@ -173,7 +172,7 @@ TEST_F(CnnFaceDetectorTest, FindsEveryLargeFaceOfTheRealPhotos)
 		for (int i = 1; i < n; ++i)
 			EXPECT_GE(boxes[i - 1].area(), boxes[i].area()) << "largest first";
 		for (int i = 0; i < n; ++i)
-			EXPECT_TRUE(scores[i] > kRecallThreshold && scores[i] <= 1.0f);
+			EXPECT_TRUE(scores[i] > cnn->settings().scoreThreshold && scores[i] <= 1.0f);
 		cnnTotal.found += s.found, cnnTotal.truth += s.truth, cnnTotal.falsePositives += s.falsePositives;
 		cascadeTotal.found += c.found, cascadeTotal.truth += c.truth, cascadeTotal.falsePositives += c.falsePositives;
 	}
@@ -212,7 +211,6 @@ TEST_P(CnnFaceDetectorCallTest, FindsTheFaceOfA720pCall)
 {
 	CnnFaceDetectorSettings settings;
 	settings.inputSize = GetParam().inputSize;
-	settings.scoreThreshold = kRecallThreshold;
 	auto cnn = open(settings);
 	ASSERT_TRUE(cnn);
 	auto cascade = CascadeFaceDetector::open(kCascadePath);
@@ -240,15 +238,17 @@ TEST_P(CnnFaceDetectorCallTest, FindsTheFaceOfA720pCall)
 					cascadeFalse += c.falsePositives;
 				}
 				++calls;
-				if (GetParam().fraction > 0.2)
+				if (GetParam().fraction > 0.2) {
 					EXPECT_TRUE(found) << baseName(p.path) << " face at (" << face.x << ", " << face.y << "), 1/"
 							   << std::lround(1.0 / fraction) << " of the frame high";
+				}
 			}
 	}
 	// At an eighth, sample2's face turned away on the left (upstream SSD score 0.76) stays below
 	// the threshold at every input size; all others are found.
-	if (GetParam().fraction < 0.2)
+	if (GetParam().fraction < 0.2) {
 		EXPECT_GE(cnnFound, calls - 1);
+	}
 	std::printf("720p calls, face 1/%ld of the height: cnn (input %d) found %d/%d (%d boxes elsewhere, other people of the photo "
 		    "included), lbp cascade found %d/%d (%d boxes elsewhere)\n",
 		    std::lround(1.0 / GetParam().fraction), GetParam().inputSize, cnnFound, calls, cnnFalse, cascadeFound, calls,
@@ -260,6 +260,71 @@ INSTANTIATE_TEST_SUITE_P(Framings, CnnFaceDetectorCallTest, ::testing::Values(Ca
 				 return std::string(info.param.fraction < 0.2 ? "eighth" : "third") + "_input" +
 					std::to_string(info.param.inputSize);
 			 });
+
+// Pictures without a face: each test photo with every face and its hair covered by the photo's
+// own mean colour, and the patterns a camera shows when nothing is in front of it.
+std::vector<cv::Mat> faceFreePictures()
+{
+	std::vector<cv::Mat> out;
+	for (const Photo &p : photos()) {
+		cv::Mat img = cv::imread(p.path, cv::IMREAD_COLOR);
+		const cv::Scalar mean = cv::mean(img);
+		for (const FaceBox &f : p.faces)
+			cv::rectangle(img,
+				      cv::Rect(cv::Point(static_cast<int>(f.x - 0.35f * f.w), static_cast<int>(f.y - 0.45f * f.h)),
+					       cv::Size(static_cast<int>(1.7f * f.w), static_cast<int>(1.8f * f.h))),
+				      mean, cv::FILLED);
+		out.push_back(img);
+	}
+	cv::Mat bars(720, 1280, CV_8UC3);
+	const cv::Scalar colours[] = { { 255, 255, 255 }, { 0, 255, 255 }, { 255, 255, 0 }, { 0, 255, 0 },
+				       { 255, 0, 255 },	  { 0, 0, 255 },   { 255, 0, 0 },   { 0, 0, 0 } };
+	for (int i = 0; i < 8; ++i)
+		bars(cv::Rect(i * 160, 0, 160, 720)).setTo(colours[i]);
+	out.push_back(bars);
+	cv::Mat gradient(720, 1280, CV_8UC3);
+	for (int y = 0; y < 720; ++y)
+		gradient.row(y).setTo(cv::Scalar::all(y * 255 / 719));
+	out.push_back(gradient);
+	cv::Mat noise(720, 1280, CV_8UC3);
+	cv::randu(noise, 0, 255);
+	out.push_back(noise);
+	return out;
+}
+
+// The shipped threshold is below face-api's 0.5, and what that lets in is turned down by the
+// tracker: the landmark network draws a face in any square, and its shape's plausibility says
+// whether one is there.
+TEST_F(CnnFaceDetectorTest, FindsNoFaceWhereThereIsNone)
+{
+	auto cnn = open();
+	ASSERT_TRUE(cnn);
+	auto model = nn::ModelFile::readFile(test::landmarkModelPath());
+	ASSERT_TRUE(model) << model.status().message();
+	auto estimator = LandmarkEstimator::load(*model);
+	ASSERT_TRUE(estimator) << estimator.status().message();
+	int boxesFound = 0, pictures = 0;
+	for (const cv::Mat &img : faceFreePictures()) {
+		FaceBox boxes[16];
+		float scores[16];
+		const int n = cnn->detectScored(viewOf(img), nullptr, boxes, scores, 16);
+		for (int i = 0; i < n; ++i)
+			std::printf("  face-free picture %d: box (%.0f, %.0f) %.0f×%.0f score %.2f\n", pictures, boxes[i].x, boxes[i].y,
+				    boxes[i].w, boxes[i].h, scores[i]);
+		boxesFound += n;
+		FaceTracker tracker(*cnn, **estimator);
+		FaceResult r;
+		int tracked = 0;
+		for (int f = 0; f < 30; ++f) {
+			tracker.process(viewOf(img), f * 33'333'333LL, r);
+			tracked += r.found;
+		}
+		EXPECT_EQ(tracked, 0) << "face-free picture " << pictures << ": a face tracked on " << tracked << " of 30 frames";
+		++pictures;
+	}
+	std::printf("%d boxes on %d face-free pictures at score threshold %.2f\n", boxesFound, pictures, cnn->settings().scoreThreshold);
+	EXPECT_LE(boxesFound, 2);
+}
 
 TEST_F(CnnFaceDetectorTest, SearchesOnlyTheRegionOfInterest)
 {
