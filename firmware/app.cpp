@@ -281,6 +281,8 @@ int runApp(const std::vector<std::string> &args, StderrFilter *filter)
 	notifier->stopping();
 	// A failed run keeps an output file that was there before as it was.
 	const Status closed = ran ? sink.value()->close() : sink.value()->closeAfterFailure();
+	if (const std::string summary = sink.value()->summary(); !summary.empty())
+		info(cfg, "output: " + summary);
 	const Status traced = ran ? trace.close() : trace.closeAfterFailure();
 	healthLog->event(ServiceEvent::Stopped, ran ? "done" : ran.message().c_str());
 

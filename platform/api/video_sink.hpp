@@ -31,6 +31,9 @@ public:
 	// was, rather than replace it with the failed run's part (a new file keeps what was written).
 	virtual Status closeAfterFailure() { return close(); }
 	virtual std::string description() const = 0;
+	// What the output did over the run, for the log when it closes (e.g. a display's dropped
+	// frames); empty when there is nothing to say beyond the frames written.
+	virtual std::string summary() const { return {}; }
 };
 
 } // namespace moodcam

@@ -180,6 +180,7 @@ Status DrmSink::open(const SinkFormat &format)
 	flipPending_ = false;
 	framesShown_ = 0;
 	framesDropped_ = 0;
+	flipsCompleted_ = 0;
 	error_.clear();
 	return Status::ok();
 }
@@ -311,8 +312,10 @@ DrmSink::FlipWait DrmSink::waitForFlip(int timeoutMs) noexcept
 		return FlipWait::Failed;
 	}
 	// Only our flips send events, and only one is ever in flight.
-	if (flips > 0)
+	if (flips > 0) {
 		flipPending_ = false;
+		flipsCompleted_ += flips;
+	}
 	return flipPending_ ? FlipWait::TimedOut : FlipWait::Done;
 }
 
@@ -455,6 +458,12 @@ Status DrmSink::close()
 	drawn_[0] = drawn_[1] = {};
 	front_ = 0;
 	return result;
+}
+
+std::string DrmSink::summary() const
+{
+	return "hdmi on " + cardPath_ + ' ' + connectorName_ + ": frames shown " + std::to_string(framesShown_) + ", dropped " +
+	       std::to_string(framesDropped_) + ", page flips completed " + std::to_string(flipsCompleted_);
 }
 
 std::string DrmSink::description() const

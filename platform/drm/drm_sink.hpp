@@ -46,6 +46,8 @@ public:
 	Status close() override;
 	// "hdmi on /dev/dri/card1 HDMI-A-1 1920x1080 @60 Hz".
 	std::string description() const override;
+	// "hdmi on /dev/dri/card1 HDMI-A-1: frames shown 900, dropped 0, page flips completed 900".
+	std::string summary() const override;
 
 	bool isOpen() const noexcept { return static_cast<bool>(fd_); }
 	// The card in use once open (found or given), else the one given.
@@ -59,6 +61,8 @@ public:
 	std::int64_t framesShown() const noexcept { return framesShown_; }
 	// Frames not shown because the display had not taken the one before (see lastError()).
 	std::int64_t framesDropped() const noexcept { return framesDropped_; }
+	// Page flips the kernel reported done (every shown frame's, once the display took it).
+	std::int64_t flipsCompleted() const noexcept { return flipsCompleted_; }
 
 private:
 	struct Display;
@@ -102,6 +106,7 @@ private:
 	ErrorText error_;
 	std::int64_t framesShown_ = 0;
 	std::int64_t framesDropped_ = 0;
+	std::int64_t flipsCompleted_ = 0;
 };
 
 } // namespace moodcam

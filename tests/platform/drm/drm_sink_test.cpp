@@ -731,6 +731,8 @@ TEST(DrmSink, ShowsBlackByModesetThenFlipsFramesBetweenTheTwoBuffers)
 	EXPECT_EQ(drm.setCrtcCalls.size(), 1u);
 	EXPECT_EQ(sink.framesShown(), 5);
 	EXPECT_EQ(sink.framesDropped(), 0);
+	// The last flip is still pending: only the four waited for have completed.
+	EXPECT_EQ(sink.flipsCompleted(), 4);
 	// Writes 2..5 each waited for the flip before; one frame at 30 fps is 34 ms, rounded up.
 	EXPECT_EQ(sink.flipWaitMs(), 34);
 	EXPECT_EQ(drm.pollTimeouts, (std::vector<int> { 34, 34, 34, 34 }));
@@ -916,6 +918,8 @@ TEST(DrmSink, DropsFramesWhileAFlipIsStalledInsteadOfWaitingForIt)
 	EXPECT_EQ(drm.pixel(fb0, 3, 1), xrgb(0x33, 0x33, 0x33));
 	EXPECT_EQ(sink.framesShown(), 2);
 	EXPECT_EQ(sink.framesDropped(), 2);
+	EXPECT_EQ(sink.flipsCompleted(), 1);
+	EXPECT_EQ(sink.summary(), "hdmi on /dev/dri/card0 HDMI-A-1: frames shown 2, dropped 2, page flips completed 1");
 }
 
 TEST(DrmSink, CountsAFlipTheKernelRefusesAsBusyAsADrop)
