@@ -64,7 +64,9 @@ mapfile -t DEB_DEPENDS < <(deb_depends)
 
 # libgl1-mesa-dri holds the driver (llvmpipe, kms_swrast) without which EGL finds no device; the
 # kernel headers and gcc let v4l2loopback-dkms (the package's Recommends) build during dpkg.
-readonly SUITE_PACKAGES=(libgl1-mesa-dri linux-headers-amd64 gcc v4l2loopback-dkms)
+# The loopback's readers: ffmpeg, and GStreamer's v4l2src.
+readonly SUITE_PACKAGES=(libgl1-mesa-dri linux-headers-amd64 gcc v4l2loopback-dkms ffmpeg gstreamer1.0-tools
+    gstreamer1.0-plugins-good)
 
 # shellcheck disable=SC2206  # word splitting of the extra list is intended
 PACKAGES=(

@@ -35,7 +35,8 @@ rm -rf "$share/deb"
 cp tools/vm/suite.sh "$share/suite.sh"
 booted=$(date +%s)
 set +e
-bash tools/vm/boot.sh "$cache" "$share" 900
+# Two display cards for the DRM cases: -vga std is bochs-drm, virtio-gpu-pci is virtio_gpu.
+bash tools/vm/boot.sh "$cache" "$share" 900 -- -vga std -device virtio-gpu-pci
 rc=$?
 set -e
 [[ $rc -eq 77 ]] && exit 77
@@ -62,6 +63,34 @@ if [[ -s "$share/loopback.yuyv" ]]; then
         echo "PASS loopback_frames: the first frame the reader took spans luma $span levels (the test pattern)" >>"$results"
     else
         echo "FAIL loopback_frames: the first frame the reader took spans only ${span:-0} luma levels" >>"$results"
+    fi
+fi
+# What ffmpeg read from the loopback is what the firmware composited: the test pattern's frame n (no
+# face, so the frame goes out as it came in), drawn again here by the same firmware and converted to
+# YUYV by ffmpeg. The frame's number is stamped in its first eight pixels, one byte each as grey;
+# the pattern repeats every 256 frames apart from that stamp.
+if [[ -s "$share/loopback_ffmpeg.yuyv" ]] && command -v ffmpeg >/dev/null; then
+    frame_bytes=$((640 * 480 * 2))
+    head -c "$frame_bytes" "$share/loopback_ffmpeg.yuyv" >"$share/loopback_first.yuyv"
+    # Luma of grey v in the firmware's BT.601: ((220 v + 128) >> 8) + 16.
+    n="$(od -An -v -tu1 -N16 "$share/loopback_first.yuyv" | awk '{ for (i = 1; i <= NF; i += 2) { v = int(($i - 16) * 256 / 220 + 0.5); if (v < 0) v = 0; n += v * 256 ^ ((i - 1) / 2) } } END { print n }')"
+    m=$((n % 256))
+    rm -rf "$share/expected"
+    "$build/bin/moodcam" --input test-pattern --size 640x480 --frames $((m + 3)) --output "$share/expected/" >/dev/null 2>&1
+    best=0 best_k=-1
+    for k in $((m - 2)) $((m - 1)) $m $((m + 1)) $((m + 2)); do
+        png="$share/expected/$(printf 'frame_%06d.png' "$k")"
+        [[ $k -ge 0 && -f "$png" ]] || continue
+        y="$(ffmpeg -v info -nostdin -f rawvideo -pix_fmt yuyv422 -s 640x480 -i "$share/loopback_first.yuyv" -i "$png" \
+            -lavfi '[1]format=yuyv422[b];[0][b]psnr' -f null - 2>&1 | sed -n 's/.*PSNR y:\([0-9.inf]*\).*/\1/p' | tail -1)"
+        [[ "$y" == inf ]] && y=99
+        if awk -v a="${y:-0}" -v b="$best" 'BEGIN { exit !(a > b) }'; then best="$y" best_k=$k; fi
+    done
+    rm -rf "$share/expected"
+    if awk -v a="$best" 'BEGIN { exit !(a >= 40) }'; then
+        echo "PASS loopback_content: the first frame ffmpeg read is the test pattern's frame $n as composited (luma PSNR $best dB against the same firmware's frame drawn here)" >>"$results"
+    else
+        echo "FAIL loopback_content: the first frame ffmpeg read (stamp $n) is no frame the firmware drew: best luma PSNR $best dB (frame $best_k)" >>"$results"
     fi
 fi
 echo

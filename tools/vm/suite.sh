@@ -106,39 +106,176 @@ else
     fi
 fi
 
+# --- libcamera: the nearest real path in this kernel. Debian 12's libcamera has the UVC and vimc
+# pipeline handlers; this kernel has no vimc and no UVC camera, but vivid registers a real media
+# device. libcamera's camera manager enumerates it through udev, no handler claims it, and the
+# firmware says there is no camera and keeps the output going with the status card.
+if [[ -e /dev/media0 ]] || ls /sys/bus/media/devices/media* >/dev/null 2>&1; then
+    # libcamera writes its own log only where LIBCAMERA_LOG_FILE says.
+    LIBCAMERA_LOG_FILE="$logs/libcamera_debug.log" LIBCAMERA_LOG_LEVELS='*:DEBUG' \
+        moodcam --input camera:0 --size 640x480 --frames 0 --output null --stats >"$logs/libcamera.json" 2>"$logs/libcamera.log" &
+    pid=$!
+    sleep 20
+    alive=no
+    kill -0 "$pid" 2>/dev/null && alive=yes
+    kill -TERM "$pid" 2>/dev/null
+    wait "$pid"
+    rc=$?
+    media="$(grep -m1 -oE 'Added device /dev/media[0-9]+: vivid' "$logs/libcamera_debug.log")"
+    handlers="$(grep -oE "Found registered pipeline handler '[A-Za-z0-9]+'" "$logs/libcamera_debug.log" | sort -u | grep -oE "'[^']+'" | tr -d "'" | paste -sd, -)"
+    said="$(grep -m1 -oE 'libcamera: no camera found \([0-9]+ cameras\)' "$logs/libcamera.log")"
+    frames_out="$(stat_of "$logs/libcamera.json" frames_out)"
+    if [[ -n "$media" && "$handlers" == *PipelineHandlerUVC* && -n "$said" && $alive == yes && $rc -eq 0 && "${frames_out:-0}" -gt 0 ]]; then
+        pass libcamera_enumeration "libcamera's camera manager found vivid's media device through udev ($media) and tried its handlers ($handlers); none claims it, so the firmware says '$said' and runs on with the status card ($frames_out frames out), then stops cleanly"
+    else
+        fail libcamera_enumeration "media device '${media:-not seen}', said '${said:-nothing}', alive=$alive rc=$rc, frames out ${frames_out:-none} (see logs/libcamera.log)"
+    fi
+else
+    fail libcamera_enumeration "vivid registered no media device"
+fi
+
 # --- the loopback sink: v4l2loopback (built by dkms for this kernel) with the package's modprobe.d
-# options; the firmware writes, a reader takes frames of the configured format and size.
+# options. The firmware writes the test pattern at 25 FPS (not v4l2loopback's default 30, so the rate
+# is seen to be the firmware's); three readers come and go while it runs: v4l2-ctl, ffmpeg, and a
+# GStreamer v4l2src pipeline as a browser-like consumer.
 if modprobe v4l2loopback >"$logs/loopback.log" 2>&1; then
     udevadm settle || true
     loop="$(node_named moodcam)" || loop=""
     if [[ -z "$loop" ]]; then
         fail loopback "v4l2loopback loaded, but no node named 'moodcam' (the package's options: $(cat /usr/lib/modprobe.d/moodcam-v4l2loopback.conf 2>/dev/null | grep options))"
     else
-        moodcam --input test-pattern --size 640x480 --frames 0 --output "v4l2:$loop" >"$logs/loopback.json" 2>>"$logs/loopback.log" &
+        printf '[input]\nsource = "test-pattern"\nwidth = 640\nheight = 480\nfps = 25.0\nrealtime = true\n[output]\nsink = "v4l2:%s"\n' "$loop" >/tmp/loopback.toml
+        moodcam --config /tmp/loopback.toml --stats >"$logs/loopback.json" 2>>"$logs/loopback.log" &
         writer=$!
         sleep 10
         # exclusive_caps=1: the node offers capture only while a writer has it.
         fmt="$(v4l2-ctl -d "$loop" --get-fmt-video 2>&1)"
-        rm -f "$out/loopback.yuyv"
+        parm="$(v4l2-ctl -d "$loop" --get-parm 2>&1)"
+        rm -f "$out"/loopback*.yuyv
         timeout 60 v4l2-ctl -d "$loop" --stream-mmap --stream-count=5 --stream-to="$out/loopback.yuyv" >>"$logs/loopback.log" 2>&1
         read_rc=$?
+        sleep 2
+        timeout 60 ffmpeg -hide_banner -nostdin -f v4l2 -i "$loop" -frames:v 5 -f rawvideo "$out/loopback_ffmpeg.yuyv" >"$logs/loopback_ffmpeg.log" 2>&1
+        ffmpeg_rc=$?
+        sleep 2
+        timeout 60 gst-launch-1.0 -q v4l2src device="$loop" num-buffers=5 ! video/x-raw,format=YUY2,width=640,height=480 ! \
+            filesink location="$out/loopback_gst.yuyv" >"$logs/loopback_gst.log" 2>&1
+        gst_rc=$?
+        sleep 2
         alive=no
         kill -0 "$writer" 2>/dev/null && alive=yes
         kill -TERM "$writer" 2>/dev/null
         wait "$writer"
         writer_rc=$?
         bytes="$(stat -c %s "$out/loopback.yuyv" 2>/dev/null || echo 0)"
+        ffmpeg_bytes="$(stat -c %s "$out/loopback_ffmpeg.yuyv" 2>/dev/null || echo 0)"
+        gst_bytes="$(stat -c %s "$out/loopback_gst.yuyv" 2>/dev/null || echo 0)"
         wh="$(sed -n 's#.*Width/Height *: *\([0-9]*\)/\([0-9]*\).*#\1x\2#p' <<<"$fmt")"
         fourcc="$(sed -n "s#.*Pixel Format *: *'\([A-Z0-9]*\)'.*#\1#p" <<<"$fmt")"
-        if [[ $read_rc -eq 0 && "$wh $fourcc" == "640x480 YUYV" && $bytes -eq $((5 * 640 * 480 * 2)) && $alive == yes && $writer_rc -eq 0 ]]; then
-            pass loopback "a reader took 5 frames of 640x480 YUYV ($bytes bytes) from $loop while the firmware wrote; the writer ran on and stopped cleanly"
+        rate="$(sed -n 's#.*Frames per second: *\([0-9.]*\).*#\1#p' <<<"$parm")"
+        stream="$(grep -m1 'Stream #0:0: Video:' "$logs/loopback_ffmpeg.log" | sed 's/^ *//')"
+        frame_bytes=$((640 * 480 * 2))
+        if [[ $read_rc -eq 0 && "$wh $fourcc" == "640x480 YUYV" && "$rate" == 25.000 && $bytes -eq $((5 * frame_bytes)) ]]; then
+            pass loopback "v4l2-ctl took 5 frames of $wh $fourcc at $rate FPS ($bytes bytes) from $loop while the firmware wrote"
         else
-            fail loopback "reader rc $read_rc, format '$wh $fourcc', $bytes bytes, writer alive=$alive rc=$writer_rc (see logs/loopback.log)"
+            fail loopback "v4l2-ctl rc $read_rc, format '$wh $fourcc' at '${rate}' FPS, $bytes bytes (see logs/loopback.log)"
+        fi
+        if [[ $ffmpeg_rc -eq 0 && "$stream" == *", yuyv422, 640x480, "*", 25 fps,"* && $ffmpeg_bytes -eq $((5 * frame_bytes)) ]]; then
+            pass loopback_ffmpeg "ffmpeg -f v4l2 read 5 frames ($ffmpeg_bytes bytes): $stream"
+        else
+            fail loopback_ffmpeg "ffmpeg rc $ffmpeg_rc, stream '${stream:-none}', $ffmpeg_bytes bytes (see logs/loopback_ffmpeg.log)"
+        fi
+        if [[ $gst_rc -eq 0 && $gst_bytes -eq $((5 * frame_bytes)) ]]; then
+            pass loopback_gstreamer "gst-launch-1.0 v4l2src negotiated YUY2 640x480 and took 5 buffers ($gst_bytes bytes)"
+        else
+            fail loopback_gstreamer "gst-launch-1.0 rc $gst_rc, $gst_bytes bytes (see logs/loopback_gst.log)"
+        fi
+        # Readers that open, stream and close must not hold the writer up: no failed write, and no
+        # write that waited anywhere near a second.
+        sink_errors="$(stat_of "$logs/loopback.json" sink_errors)"
+        out_max="$(grep -o '"output":{[^}]*' "$logs/loopback.json" | grep -o '"max_ms":[0-9.]*' | cut -d: -f2)"
+        frames_out="$(stat_of "$logs/loopback.json" frames_out)"
+        if [[ $alive == yes && $writer_rc -eq 0 && "${sink_errors:-1}" -eq 0 && "${frames_out:-0}" -gt 0 ]] &&
+            awk -v m="${out_max:-1e9}" 'BEGIN { exit !(m < 500) }'; then
+            pass loopback_readers "three readers came and went; the writer ran on ($frames_out frames out, 0 write errors, longest write ${out_max} ms) and stopped cleanly"
+        else
+            fail loopback_readers "writer alive=$alive rc=$writer_rc, frames out ${frames_out:-none}, write errors ${sink_errors:-none}, longest write ${out_max:-none} ms"
         fi
     fi
 else
     fail loopback "modprobe v4l2loopback: $(tail -2 "$logs/loopback.log" | tr '\n' ' ')"
 fi
+
+# --- DRM/KMS: the HDMI sink on the two virtual cards qemu gives (-vga std: bochs-drm; -device
+# virtio-gpu-pci: virtio_gpu). Neither has a vblank: flips complete as fast as they are queued, so
+# the frame rate must come from the camera, not from the display.
+# The card whose DRM driver matches: bochs-drm drives its PCI device; virtio_gpu drives the virtio
+# device below virtio-pci's.
+card_of() {
+    local c d
+    for c in /sys/class/drm/card[0-9]; do
+        for d in "$c/device" "$c"/device/virtio[0-9]*; do
+            [[ -e "$d/driver" && "$(basename "$(readlink -f "$d/driver")")" == $1 ]] && { echo "/dev/dri/$(basename "$c")"; return 0; }
+        done
+    done
+    return 1
+}
+# "fb-id allocator size" of the card's first plane on a CRTC, from the kernel's own atomic state
+# (debugfs): "37 [fbcon] 1280x800" for the console.
+mountpoint -q /sys/kernel/debug || mount -t debugfs none /sys/kernel/debug
+crtc_state() {
+    awk '/^plane\[/ { on = 0 } /^\tcrtc=crtc-/ { on = 1 } on && /^\tfb=/ { fb = substr($1, 4) }
+        on && /allocated by = / { sub(/.*allocated by = /, ""); by = $0 } on && /^\t\tsize=/ { print fb, by, substr($1, 6); exit }' \
+        "/sys/kernel/debug/dri/${1#/dev/dri/card}/state" 2>/dev/null
+}
+for drv in 'bochs*' virtio_gpu; do
+    name="drm_${drv//\*/}"
+    card="$(card_of "$drv")" || card=""
+    if [[ -z "$card" ]]; then
+        fail "$name" "no DRM card driven by $drv ($(for c in /sys/class/drm/card[0-9]; do echo -n "${c##*/}: $(readlink -f "$c/device/driver") $(grep DRIVER "$c/device/uevent") "; done))"
+        continue
+    fi
+    conn_dir="$(for d in /sys/class/drm/"$(basename "$card")"-*; do [[ "$(cat "$d/status")" == connected ]] && echo "$d" && break; done)"
+    connector="${conn_dir##*/$(basename "$card")-}"
+    preferred="$(head -1 "$conn_dir/modes" 2>/dev/null)"
+    before="$(crtc_state "$card")"
+    printf '[input]\nsource = "test-pattern"\nwidth = 640\nheight = 480\nfps = 30.0\nrealtime = true\n[output]\nsink = "hdmi:%s"\n' "$card" >/tmp/drm.toml
+    moodcam --config /tmp/drm.toml --stats >"$logs/$name.json" 2>"$logs/$name.log" &
+    pid=$!
+    # Sampled until the firmware's framebuffer is on the CRTC (under TCG it starts in 5-10 s), then
+    # a few seconds of frames, then SIGTERM as systemd stops it.
+    during="$before"
+    for _ in $(seq 1 60); do
+        kill -0 "$pid" 2>/dev/null || break
+        during="$(crtc_state "$card")"
+        [[ "$during" != "$before" ]] && break
+        sleep 0.5
+    done
+    sleep 3
+    kill -TERM "$pid" 2>/dev/null
+    wait "$pid"
+    rc=$?
+    after="$(crtc_state "$card")"
+    opened="$(grep -o 'output: hdmi on [^"]* Hz' "$logs/$name.log" | head -1)"
+    summary="$(grep -o 'output: hdmi on [^"]*page flips completed [0-9]*' "$logs/$name.log" | head -1)"
+    shown="$(sed -n 's/.*frames shown \([0-9]*\).*/\1/p' <<<"$summary")"
+    dropped="$(sed -n 's/.*dropped \([0-9]*\).*/\1/p' <<<"$summary")"
+    flips="$(sed -n 's/.*page flips completed \([0-9]*\).*/\1/p' <<<"$summary")"
+    frames_out="$(stat_of "$logs/$name.json" frames_out)"
+    # Every frame out was flipped to, every flip but the last one was reported done, none dropped.
+    if [[ $rc -eq 0 && "$opened" == *"$card $connector $preferred "* && -n "$shown" && "$shown" -eq "${frames_out:--1}" &&
+        "$dropped" -eq 0 && "$flips" -ge $((shown - 1)) && "$shown" -gt 0 ]]; then
+        pass "$name" "${opened#output: } (the connected connector, its preferred mode); $shown frames shown, $flips flips completed, 0 dropped"
+    else
+        fail "$name" "rc $rc, opened '${opened:-nothing}' (expected $card $connector $preferred), '${summary:-no summary}', frames out ${frames_out:-none} (see logs/$name.log)"
+    fi
+    # While the firmware runs the CRTC shows its framebuffers; at exit the console's again.
+    if [[ -n "$before" && "$after" == "$before" && "$during" == *" moodcam "* ]]; then
+        pass "${name}_console" "the plane showed the firmware's framebuffer while it ran (fb, owner, size: $during) and the console's again at exit ($after)"
+    else
+        fail "${name}_console" "CRTC before '${before:-none}', during '${during:-none}', after '${after:-none}'"
+    fi
+done
 
 # --- systemd: the shipped unit with its hardening reaches READY on the real camera, and the
 # watchdog restarts a stalled process.
@@ -185,6 +322,61 @@ else
     fail service_watchdog "no main process"
 fi
 systemctl stop moodcam.service
+
+# --- moodcam-health: the timer is installed and scheduled, and the check it runs reports the
+# restart the watchdog caused above.
+# As the README's deployment enables it.
+systemctl enable --now moodcam-health.timer >/dev/null 2>&1
+enabled="$(systemctl is-enabled moodcam-health.timer 2>&1)"
+next="$(systemctl show -p NextElapseUSecMonotonic --value moodcam-health.timer)"
+systemctl start moodcam-health.service >/dev/null 2>&1
+health_rc=$?
+journalctl -u moodcam-health.service --no-pager -o cat >"$logs/health.log" 2>&1
+verdict="$(grep -m1 '^unhealthy: ' "$logs/health.log")"
+if [[ "$enabled" == enabled && -n "$next" && "$next" != 0 && $health_rc -ne 0 && "$verdict" == *watchdog* ]]; then
+    pass health_timer "moodcam-health.timer enabled, next run in $next; its check failed the unit with '$verdict'"
+else
+    fail health_timer "timer '$enabled' next '${next}', check rc $health_rc, verdict '${verdict:-none}' (see logs/health.log)"
+fi
+
+# --- the hardening as shipped: the unit's own sandbox (a drop-in replaces only what it runs) opens
+# the devices the box needs and no others, reads its config and models, and writes nowhere that
+# lasts. tty1 and vda are opened up to everyone first, so only the unit's device policy stands in
+# the way.
+probe=/usr/local/lib/moodcam-probe
+cat >"$probe" <<'PROBE'
+#!/bin/bash
+opens() { if { exec 3<>"$1"; } 2>/dev/null; then exec 3<&-; echo "open $1 yes"; else echo "open $1 no"; fi; }
+reads() { if head -c1 "$1" >/dev/null 2>&1; then echo "read $1 yes"; else echo "read $1 no"; fi; }
+writes() { if { : >"$1/.moodcam-probe"; } 2>/dev/null; then rm -f "$1/.moodcam-probe"; echo "write $1 yes"; else echo "write $1 no"; fi; }
+for d in "$@"; do opens "$d"; done
+reads /etc/moodcam/moodcam.toml
+reads /usr/share/moodcam/models/landmarks.mcm
+for d in /etc/moodcam /usr/share/moodcam /var/lib /var/log /root /home /tmp; do writes "$d"; done
+PROBE
+chmod 755 "$probe"
+chmod 666 /dev/tty1 /dev/vda
+cap="$(node_named vivid-000-vid-cap)" || cap=""
+card="$(card_of 'bochs*')" || card=""
+mkdir -p /run/systemd/system/moodcam.service.d
+printf '[Service]\nType=oneshot\nExecStart=\nExecStart=%s %s %s /dev/tty1 /dev/vda\nWatchdogSec=0\nRestart=no\n' \
+    "$probe" "$cap" "$card" >/run/systemd/system/moodcam.service.d/probe.conf
+systemctl daemon-reload
+systemctl reset-failed moodcam.service >/dev/null 2>&1 || true
+t0="$(date '+%Y-%m-%d %H:%M:%S')"
+systemctl start moodcam.service >/dev/null 2>&1
+journalctl -u moodcam.service --since "$t0" --no-pager -o cat >"$logs/hardening.log" 2>&1
+rm -f /run/systemd/system/moodcam.service.d/probe.conf
+systemctl daemon-reload
+chmod 660 /dev/tty1 /dev/vda
+policy="$(systemctl show -p DevicePolicy --value moodcam.service)"
+want="open $cap yes|open $card yes|open /dev/tty1 no|open /dev/vda no|read /etc/moodcam/moodcam.toml yes|read /usr/share/moodcam/models/landmarks.mcm yes|write /etc/moodcam no|write /usr/share/moodcam no|write /var/lib no|write /var/log no|write /root no|write /home no|write /tmp yes"
+got="$(grep -E '^(open|read|write) ' "$logs/hardening.log" | paste -sd'|')"
+if [[ -n "$cap" && -n "$card" && "$got" == "$want" && "$policy" == closed ]]; then
+    pass hardening "DevicePolicy=closed: opens $cap and $card, not tty1 or vda (both mode 666 for the test); reads its config and models; writes only its private /tmp"
+else
+    fail hardening "policy '$policy'; expected '$want', got '${got:-nothing}' (see logs/hardening.log)"
+fi
 
 echo "$status" >"$out/suite.status"
 exit "$status"
