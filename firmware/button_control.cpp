@@ -58,6 +58,12 @@ Result<std::unique_ptr<ButtonControl>> ButtonControl::start(const ButtonsConfig 
 		Impl &m = *self->impl_;
 		while (!self->stop_.load()) {
 			if (!m.gpio->waitEvents(50, m.machine)) {
+				// A chip that is gone does not come back under the same lines: said once, then the
+				// buttons are off and the frames go on without them.
+				if (m.gpio->chipGone()) {
+					std::fprintf(stderr, "moodcam: warning: buttons off: %s: the chip is gone\n", m.gpio->lastError());
+					return;
+				}
 				std::fprintf(stderr, "moodcam: warning: buttons: %s\n", m.gpio->lastError());
 				std::this_thread::sleep_for(std::chrono::milliseconds(500));
 			}

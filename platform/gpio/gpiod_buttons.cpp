@@ -139,6 +139,7 @@ bool GpiodButtons::waitEvents(int timeoutMs, ButtonPressMachine &machine) noexce
 		if (fds[i].revents & (POLLERR | POLLHUP | POLLNVAL)) {
 			error_.set("GPIO chip '%s' line %d: event fd failed (revents 0x%x)", chipName_.c_str(), offsets_[i],
 				   static_cast<unsigned>(fds[i].revents));
+			chipGone_ = true;
 			ok = false;
 			continue;
 		}
@@ -149,6 +150,7 @@ bool GpiodButtons::waitEvents(int timeoutMs, ButtonPressMachine &machine) noexce
 		if (got < 0) {
 			if (errno == EINTR || errno == EAGAIN)
 				continue;
+			chipGone_ = chipGone_ || errno == ENODEV;
 			error_.set("GPIO chip '%s' line %d: reading events: %s", chipName_.c_str(), offsets_[i], std::strerror(errno));
 			ok = false;
 			continue;

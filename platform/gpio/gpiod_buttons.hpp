@@ -38,6 +38,9 @@ public:
 
 	int lineCount() const noexcept { return static_cast<int>(lines_.size()); }
 	const char *lastError() const noexcept { return error_.c_str(); }
+	// The chip went away under its requested lines (unbound, unplugged, a simulator removed):
+	// their event fds only ever report an error from then on.
+	bool chipGone() const noexcept { return chipGone_; }
 
 private:
 	struct ChipCloser {
@@ -57,6 +60,7 @@ private:
 	std::vector<LineHandle> lines_;
 	std::vector<int> offsets_;
 	LineHandle led_;
+	bool chipGone_ = false;
 	std::array<bool, kMaxButtons> initialLevels_ {};
 	bool primed_ = false;
 	ErrorText error_;
