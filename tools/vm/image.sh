@@ -64,9 +64,9 @@ mapfile -t DEB_DEPENDS < <(deb_depends)
 
 # libgl1-mesa-dri holds the driver (llvmpipe, kms_swrast) without which EGL finds no device; the
 # kernel headers and gcc let v4l2loopback-dkms (the package's Recommends) build during dpkg.
-# The loopback's readers: ffmpeg, and GStreamer's v4l2src.
+# The loopback's readers: ffmpeg, and GStreamer's v4l2src. The kernel's source, for gpio-sim.
 readonly SUITE_PACKAGES=(libgl1-mesa-dri linux-headers-amd64 gcc v4l2loopback-dkms ffmpeg gstreamer1.0-tools
-    gstreamer1.0-plugins-good)
+    gstreamer1.0-plugins-good linux-source-6.1)
 
 # shellcheck disable=SC2206  # word splitting of the extra list is intended
 PACKAGES=(
@@ -201,10 +201,37 @@ cat >"$ROOT/etc/systemd/system/serial-getty@ttyS0.service.d/after-suite.conf" <<
 After=moodcam-vm-suite.service
 EOF
 
-# --- kernel, initrd, ext4 image ---------------------------------------------------------------------
 kernels=("$ROOT"/boot/vmlinuz-*)
-initrds=("$ROOT"/boot/initrd.img-*)
 [[ ${#kernels[@]} -eq 1 && -f ${kernels[0]} ]] || die "expected one kernel in $ROOT/boot, found: ${kernels[*]}"
+kver="${kernels[0]##*/vmlinuz-}"
+
+# gpio-sim for the buttons: Debian 12's kernel is built without it and without irq_sim, so both are
+# built here from the kernel's own source as one module. irq_to_desc is not exported to modules:
+# the simulator's interrupt handler calls generic_handle_irq instead. Only the three source files
+# are kept from the 140 MB source package, which is then purged.
+# The headers come from the same source package as linux-source (linux-image is re-signed, with a
+# version of its own).
+headers_version="$(chroot "$ROOT" dpkg-query -W -f='${Version}' "linux-headers-$kver")"
+source_version="$(chroot "$ROOT" dpkg-query -W -f='${Version}' linux-source-6.1)"
+[[ "$headers_version" == "$source_version" ]] ||
+    die "linux-source-6.1 $source_version is not the source of linux-headers-$kver $headers_version (the mirror is mid-update?)"
+gpio_build="$ROOT/tmp/gpio-sim"
+mkdir -p "$gpio_build"
+tar -xJf "$ROOT/usr/src/linux-source-6.1.tar.xz" -C "$gpio_build" --strip-components=3 \
+    linux-source-6.1/drivers/gpio/gpio-sim.c linux-source-6.1/drivers/gpio/gpiolib.h linux-source-6.1/kernel/irq/irq_sim.c
+mv "$gpio_build/gpio-sim.c" "$gpio_build/gpio-sim-main.c"
+sed -i 's/handle_simple_irq(irq_to_desc(irqnum));/generic_handle_irq(irqnum);/' "$gpio_build/irq_sim.c"
+grep -q 'generic_handle_irq(irqnum);' "$gpio_build/irq_sim.c" || die "irq_sim.c of $source_version: the irq_to_desc call to replace is not there"
+printf 'obj-m := gpio-sim.o\ngpio-sim-objs := gpio-sim-main.o irq_sim.o\n' >"$gpio_build/Kbuild"
+chroot "$ROOT" make -s -C "/usr/src/linux-headers-$kver" M=/tmp/gpio-sim modules >/dev/null ||
+    die "building gpio-sim for $kver failed"
+install -D -m 0644 "$gpio_build/gpio-sim.ko" "$ROOT/usr/local/lib/moodcam-vm/gpio-sim.ko"
+rm -rf "$gpio_build"
+chroot "$ROOT" dpkg --purge linux-source-6.1 >/dev/null
+say "gpio-sim built for $kver from linux-source-6.1 $source_version"
+
+# --- kernel, initrd, ext4 image ---------------------------------------------------------------------
+initrds=("$ROOT"/boot/initrd.img-*)
 [[ ${#initrds[@]} -eq 1 && -f ${initrds[0]} ]] || die "expected one initrd in $ROOT/boot, found: ${initrds[*]}"
 # Readable by anyone, so that boot.sh does not need root.
 install -m 0644 "${kernels[0]}" "$OUT/vmlinuz"

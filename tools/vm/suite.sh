@@ -277,6 +277,68 @@ for drv in 'bochs*' virtio_gpu; do
     fi
 done
 
+# --- GPIO buttons: a gpio-sim chip (the module built for this kernel with the image, as Debian
+# 12's config lacks gpio-sim and irq_sim). Its lines are pulled from sysfs as a button would pull
+# them; the firmware requests them with a pull-up, so a press is a pull-down.
+gpio_ko=/usr/local/lib/moodcam-vm/gpio-sim.ko
+gpio_cfs=/sys/kernel/config/gpio-sim/moodcam
+if [[ ! -f $gpio_ko ]]; then
+    fail buttons "no gpio-sim module in the image ($gpio_ko)"
+elif ! insmod "$gpio_ko" 2>"$logs/buttons.log"; then
+    fail buttons "insmod gpio-sim: $(cat "$logs/buttons.log")"
+else
+    mountpoint -q /sys/kernel/config || mount -t configfs none /sys/kernel/config
+    mkdir -p "$gpio_cfs/gpio-bank0"
+    echo 32 >"$gpio_cfs/gpio-bank0/num_lines"
+    echo 1 >"$gpio_cfs/live"
+    chip="$(cat "$gpio_cfs/gpio-bank0/chip_name")"
+    sim="/sys/devices/platform/$(cat "$gpio_cfs/dev_name")/$chip"
+    pull() { echo "pull-$2" >"$sim/sim_gpio$1/pull"; }
+    press() { pull "$1" down; sleep "$2"; pull "$1" up; sleep 1; }
+    # The shipped button map (17 happy, 27 sad, 24 next; long press: passthrough), the LED on line 5.
+    sed -e "s/^chip = .*/chip = \"$chip\"/" -e 's/^led_line = .*/led_line = 5/' \
+        -e 's/^health_interval_s = .*/health_interval_s = 1/' -e 's/^source = .*/source = "test-pattern"/' \
+        -e 's/^realtime = .*/realtime = true/' -e 's/^width = .*/width = 640/' -e 's/^height = .*/height = 480/' \
+        -e 's#^sink = .*#sink = "/tmp/buttons-frames/"#' /etc/moodcam/moodcam.toml >/tmp/buttons.toml
+    moodcam --config /tmp/buttons.toml >"$logs/buttons.out" 2>>"$logs/buttons.log" &
+    pid=$!
+    for _ in $(seq 1 60); do grep -q 'moodcam: running' "$logs/buttons.log" && break; sleep 0.5; done
+    led_on="$(cat "$sim/sim_gpio5/value")"
+    press 27 0.2
+    press 17 0.2
+    press 24 0.2
+    press 24 1.6
+    led_passthrough="$(cat "$sim/sim_gpio5/value")"
+    press 24 1.6
+    led_back="$(cat "$sim/sim_gpio5/value")"
+    # The chip goes away under the running firmware.
+    echo 0 >"$gpio_cfs/live"
+    sleep 1
+    gone_at="$(ls /tmp/buttons-frames | wc -l)"
+    sleep 5
+    after_gone="$(ls /tmp/buttons-frames | wc -l)"
+    alive=no
+    kill -0 "$pid" 2>/dev/null && alive=yes
+    kill -TERM "$pid" 2>/dev/null
+    wait "$pid"
+    rc=$?
+    seen="$(grep -o 'button [0-9]*: expression [a-z, ]*' "$logs/buttons.log" | paste -sd'|')"
+    want='button 1: expression sad|button 0: expression happy|button 4: expression sad|button 4: expression sad, passthrough|button 4: expression sad'
+    if [[ "$seen" == "$want" && "$led_on" == 1 && "$led_passthrough" == 0 && "$led_back" == 1 ]]; then
+        pass buttons "on $chip: short presses of lines 27, 17, 24 gave sad, happy, next (sad); a 1.6 s hold of 24 passthrough and back; the LED on line 5 read $led_on, $led_passthrough, $led_back"
+    else
+        fail buttons "on $chip: seen '${seen:-nothing}', expected '$want'; LED $led_on/$led_passthrough/$led_back (expected 1/0/1) (see logs/buttons.log)"
+    fi
+    # Frames went on after the chip was gone (the output folder kept filling), and it was said once.
+    warned="$(grep -o 'warning: buttons.*' "$logs/buttons.log")"
+    if [[ $alive == yes && $rc -eq 0 && "$warned" == *"buttons off: "*"the chip is gone" && $(wc -l <<<"$warned") -eq 1 &&
+        $after_gone -gt $gone_at ]]; then
+        pass buttons_gone "the chip removed mid-run, said once: '$warned'; frames went on ($gone_at written then, $after_gone 5 s later), exit 0 on SIGTERM"
+    else
+        fail buttons_gone "alive=$alive rc=$rc, warnings '${warned:-none}', frames $gone_at then ${after_gone} (see logs/buttons.log)"
+    fi
+fi
+
 # --- systemd: the shipped unit with its hardening reaches READY on the real camera, and the
 # watchdog restarts a stalled process.
 cap="$(node_named vivid-000-vid-cap)" || cap=""
