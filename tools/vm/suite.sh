@@ -22,6 +22,15 @@ node_named() {
     done
     return 1
 }
+# A firmware run in the background: whether it was still running (alive), then SIGTERM as systemd
+# stops it, and its exit code (rc).
+stop_firmware() {
+    alive=no
+    kill -0 "$1" 2>/dev/null && alive=yes
+    kill -TERM "$1" 2>/dev/null
+    wait "$1"
+    rc=$?
+}
 # A key's value from the firmware's --stats JSON (one object on stdout).
 stat_of() { grep -o "\"$2\":[0-9.]*" "$1" | head -1 | cut -d: -f2; }
 
@@ -89,11 +98,7 @@ else
     echo vivid.0 >/sys/bus/platform/drivers/vivid/bind
     udevadm settle || true
     sleep 12
-    alive=no
-    kill -0 "$pid" 2>/dev/null && alive=yes
-    kill -TERM "$pid" 2>/dev/null
-    wait "$pid"
-    rc=$?
+    stop_firmware "$pid"
     # Under journald the firmware's events go to the journal, with their own fields.
     journalctl --sync 2>/dev/null || true
     journalctl --no-pager -o verbose "_PID=$pid" >"$logs/unplug.journal" 2>&1
@@ -116,11 +121,7 @@ if [[ -e /dev/media0 ]] || ls /sys/bus/media/devices/media* >/dev/null 2>&1; the
         moodcam --input camera:0 --size 640x480 --frames 0 --output null --stats >"$logs/libcamera.json" 2>"$logs/libcamera.log" &
     pid=$!
     sleep 20
-    alive=no
-    kill -0 "$pid" 2>/dev/null && alive=yes
-    kill -TERM "$pid" 2>/dev/null
-    wait "$pid"
-    rc=$?
+    stop_firmware "$pid"
     media="$(grep -m1 -oE 'Added device /dev/media[0-9]+: vivid' "$logs/libcamera_debug.log")"
     handlers="$(grep -oE "Found registered pipeline handler '[A-Za-z0-9]+'" "$logs/libcamera_debug.log" | sort -u | grep -oE "'[^']+'" | tr -d "'" | paste -sd, -)"
     said="$(grep -m1 -oE 'libcamera: no camera found \([0-9]+ cameras\)' "$logs/libcamera.log")"
@@ -162,11 +163,8 @@ if modprobe v4l2loopback >"$logs/loopback.log" 2>&1; then
             filesink location="$out/loopback_gst.yuyv" >"$logs/loopback_gst.log" 2>&1
         gst_rc=$?
         sleep 2
-        alive=no
-        kill -0 "$writer" 2>/dev/null && alive=yes
-        kill -TERM "$writer" 2>/dev/null
-        wait "$writer"
-        writer_rc=$?
+        stop_firmware "$writer"
+        writer_rc=$rc
         bytes="$(stat -c %s "$out/loopback.yuyv" 2>/dev/null || echo 0)"
         ffmpeg_bytes="$(stat -c %s "$out/loopback_ffmpeg.yuyv" 2>/dev/null || echo 0)"
         gst_bytes="$(stat -c %s "$out/loopback_gst.yuyv" 2>/dev/null || echo 0)"
@@ -252,9 +250,7 @@ for drv in 'bochs*' virtio_gpu; do
         sleep 0.5
     done
     sleep 3
-    kill -TERM "$pid" 2>/dev/null
-    wait "$pid"
-    rc=$?
+    stop_firmware "$pid"
     after="$(crtc_state "$card")"
     opened="$(grep -o 'output: hdmi on [^"]* Hz' "$logs/$name.log" | head -1)"
     summary="$(grep -o 'output: hdmi on [^"]*page flips completed [0-9]*' "$logs/$name.log" | head -1)"
@@ -317,11 +313,7 @@ else
     gone_at="$(ls /tmp/buttons-frames | wc -l)"
     sleep 5
     after_gone="$(ls /tmp/buttons-frames | wc -l)"
-    alive=no
-    kill -0 "$pid" 2>/dev/null && alive=yes
-    kill -TERM "$pid" 2>/dev/null
-    wait "$pid"
-    rc=$?
+    stop_firmware "$pid"
     seen="$(grep -o 'button [0-9]*: expression [a-z, ]*' "$logs/buttons.log" | paste -sd'|')"
     want='button 1: expression sad|button 0: expression happy|button 4: expression sad|button 4: expression sad, passthrough|button 4: expression sad'
     if [[ "$seen" == "$want" && "$led_on" == 1 && "$led_passthrough" == 0 && "$led_back" == 1 ]]; then
