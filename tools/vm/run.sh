@@ -72,7 +72,9 @@ fi
 if [[ -s "$share/loopback_ffmpeg.yuyv" ]] && command -v ffmpeg >/dev/null; then
     frame_bytes=$((640 * 480 * 2))
     head -c "$frame_bytes" "$share/loopback_ffmpeg.yuyv" >"$share/loopback_first.yuyv"
-    # Luma of grey v in the firmware's BT.601: ((220 v + 128) >> 8) + 16.
+    # Luma of grey v in the firmware's BT.601: ((220 v + 128) >> 8) + 16, which gives some pairs of
+    # bytes the same luma: the stamp is read to within one, and the frames around it are tried (the
+    # frame itself scores ≈ 50 dB, its neighbours ≈ 25 dB).
     n="$(od -An -v -tu1 -N16 "$share/loopback_first.yuyv" | awk '{ for (i = 1; i <= NF; i += 2) { v = int(($i - 16) * 256 / 220 + 0.5); if (v < 0) v = 0; n += v * 256 ^ ((i - 1) / 2) } } END { print n }')"
     m=$((n % 256))
     rm -rf "$share/expected"
@@ -88,7 +90,7 @@ if [[ -s "$share/loopback_ffmpeg.yuyv" ]] && command -v ffmpeg >/dev/null; then
     done
     rm -rf "$share/expected"
     if awk -v a="$best" 'BEGIN { exit !(a >= 40) }'; then
-        echo "PASS loopback_content: the first frame ffmpeg read is the test pattern's frame $n as composited (luma PSNR $best dB against the same firmware's frame drawn here)" >>"$results"
+        echo "PASS loopback_content: the first frame ffmpeg read (stamp read as $n) is the test pattern's frame $((n - m + best_k)) as composited (luma PSNR $best dB against the same firmware's frame drawn here)" >>"$results"
     else
         echo "FAIL loopback_content: the first frame ffmpeg read (stamp $n) is no frame the firmware drew: best luma PSNR $best dB (frame $best_k)" >>"$results"
     fi
