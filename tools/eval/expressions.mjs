@@ -1,22 +1,25 @@
 // Hit-rate report of face-api's expression net for one target class over frames (the largest face near the centre of each frame).
 //
-// Usage: node tools/eval/expressions.mjs --target CLASS [--skip N] [--baseline DIR] [--json]
+// Usage: node tools/eval/expressions.mjs --target CLASS [--skip N] [--baseline DIR] [--json] [--centred R]
 //                                        [--detector ssd|tiny] [--min-score S] [--backend wasm|cpu] DIR_OR_IMAGES...
 //   --target    neutral|happy|sad|angry|fearful|disgusted|surprised
 //   --skip N    leave out the first N frames (after sorting) of the output and of the baseline
 //   --baseline  the input frames: same metrics on them, and the rise of the target probability
 //               (output minus input) over frames matched by file name that have a face in both
 //   --json      one JSON object instead of the text report
+//   --centred R only a face whose box centre is within R frame heights of the frame's centre is
+//               the user's; a frame without one has lost the face. Without it a face the classifier
+//               no longer finds at the centre is replaced by whichever bystander it finds.
 // Hit = the target is the argmax class. Hit rate and means are over the frames with a face.
 // Exit 1 if an image could not be read (it is counted under "errors") or no frame had a face.
 import path from 'node:path';
 import { init, analyze, detectorOptions, listImages, parseArgs, topExpression, EXPRESSIONS } from './lib.mjs';
 
-const USAGE = 'usage: node tools/eval/expressions.mjs --target CLASS [--skip N] [--baseline DIR] [--json] '
+const USAGE = 'usage: node tools/eval/expressions.mjs --target CLASS [--skip N] [--baseline DIR] [--json] [--centred R] '
   + '[--detector ssd|tiny] [--min-score S] [--backend wasm|cpu] DIR_OR_IMAGES...';
 
 /** Target probability (or null when no face) per file name, and the report over the frames. */
-async function measure(files, options, target) {
+async function measure(files, options, target, centred) {
   const perFrame = new Map();
   const sums = Object.fromEntries(EXPRESSIONS.map((k) => [k, 0]));
   const top = Object.fromEntries(EXPRESSIONS.map((k) => [k, 0]));
@@ -37,7 +40,9 @@ async function measure(files, options, target) {
       const r = Math.min(1, Math.hypot(f.box[0] + f.box[2] / 2 - cx, f.box[1] + f.box[3] / 2 - cy) / half);
       return f.box[2] * f.box[3] * (1 - 0.75 * r);
     };
-    const face = res.faces.reduce((a, f) => (a === null || weight(f) > weight(a) ? f : a), null);
+    const near = (f) => centred === undefined
+      || Math.hypot(f.box[0] + f.box[2] / 2 - cx, f.box[1] + f.box[3] / 2 - cy) <= centred * res.height;
+    const face = res.faces.filter(near).reduce((a, f) => (a === null || weight(f) > weight(a) ? f : a), null);
     perFrame.set(path.basename(file), face ? face.expressions[target] : null);
     if (!face) continue;
     withFace++;
@@ -71,7 +76,7 @@ async function main() {
   let flags, rest;
   try {
     ({ flags, rest } = parseArgs(process.argv.slice(2), {
-      target: 'value', skip: 'value', baseline: 'value', json: 'bool',
+      target: 'value', skip: 'value', baseline: 'value', json: 'bool', centred: 'value',
       detector: 'value', 'min-score': 'value', backend: 'value', help: 'bool',
     }));
   } catch (e) {
@@ -82,9 +87,11 @@ async function main() {
   const target = flags.target;
   const skip = Number(flags.skip ?? 0);
   const minScore = flags['min-score'] === undefined ? undefined : Number(flags['min-score']);
+  const centred = flags.centred === undefined ? undefined : Number(flags.centred);
   if (!EXPRESSIONS.includes(target) || !Number.isInteger(skip) || skip < 0 || rest.length === 0
-      || (minScore !== undefined && !(minScore >= 0 && minScore <= 1))) {
-    console.error(`${USAGE}\n  CLASS: ${EXPRESSIONS.join('|')}; N: integer >= 0; S: in [0, 1]`);
+      || (minScore !== undefined && !(minScore >= 0 && minScore <= 1))
+      || (centred !== undefined && !(centred > 0))) {
+    console.error(`${USAGE}\n  CLASS: ${EXPRESSIONS.join('|')}; N: integer >= 0; S: in [0, 1]; R: > 0`);
     return 2;
   }
   let options;
@@ -96,10 +103,10 @@ async function main() {
     return 2;
   }
 
-  const out = await measure(listImages(rest).slice(skip), options, target);
+  const out = await measure(listImages(rest).slice(skip), options, target, centred);
   const result = { target, skip, output: out.report };
   if (flags.baseline) {
-    const base = await measure(listImages([flags.baseline]).slice(skip), options, target);
+    const base = await measure(listImages([flags.baseline]).slice(skip), options, target, centred);
     const rises = [];
     for (const [name, p] of out.perFrame) {
       const q = base.perFrame.get(name);

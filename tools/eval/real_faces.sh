@@ -50,22 +50,28 @@ for t in neutral "${targets[@]}"; do
     prefixes=()
     for face in "${faces[@]}"; do prefixes+=("$work/$face-$t"); done
     # One report over all faces: the frames of every face pooled, matched by name within each face.
+    # Only the face at the centre is the user's (a bystander is never scored in its place); an output
+    # frame where the classifier finds no face there is a miss. A face the classifier does not find
+    # even untouched (the neutral target's output) cannot be scored, and is named.
     for face in "${faces[@]}"; do
-        node tools/eval/expressions.mjs --target "$t" --baseline "$work/$face-neutral/scored" --json "$work/$face-$t/scored" \
+        node tools/eval/expressions.mjs --target "$t" --centred 0.15 --baseline "$work/$face-neutral/scored" --json "$work/$face-$t/scored" \
             > "$work/$face-$t.json" 2>/dev/null || true
     done
     node -e '
       const fs = require("fs");
       const [t, ...files] = process.argv.slice(1);
-      let frames = 0, hits = 0, p = 0, rise = 0, riseN = 0;
+      let frames = 0, hits = 0, p = 0, lost = 0, rise = 0, riseN = 0;
+      const unscored = [];
       for (const f of files) {
         const text = fs.readFileSync(f + ".json", "utf8").trim();
-        if (!text) continue;
-        const r = JSON.parse(text), o = r.output, n = o.frames_with_face;
-        frames += n; hits += (o.hit_rate ?? 0) * n; p += (o.mean_target ?? 0) * n;
+        const r = text ? JSON.parse(text) : null;
+        if (!r || !r.baseline || !r.baseline.frames_with_face) { unscored.push(f.replace(/.*\//, "")); continue; }
+        const o = r.output, n = o.frames_with_face;
+        frames += o.frames; lost += o.frames - n; hits += (o.hit_rate ?? 0) * n; p += (o.mean_target ?? 0) * n;
         if (r.rise && r.rise.mean !== null) { rise += r.rise.mean * r.rise.matched_frames; riseN += r.rise.matched_frames; }
       }
       const fmt = (v) => (frames ? (v / frames).toFixed(3) : "-");
-      console.log(`${t.padEnd(10)} frames ${frames}  hit rate ${fmt(hits)}  mean p ${fmt(p)}  rise ${riseN ? (rise / riseN).toFixed(3) : "-"}`);
+      console.log(`${t.padEnd(10)} frames ${frames}  hit rate ${fmt(hits)}  mean p ${fmt(p)}  rise ${riseN ? (rise / riseN).toFixed(3) : "-"}`
+        + `  face lost ${lost}${unscored.length ? `  not scored (no face untouched): ${unscored.join(" ")}` : ""}`);
     ' "$t" "${prefixes[@]}"
 done
