@@ -108,9 +108,12 @@ Result<std::unique_ptr<VideoSink>> makeSink(const OutputConfig &output)
 	const std::string &sink = output.sink;
 	if (startsWith(sink, "v4l2:"))
 		return std::unique_ptr<VideoSink>(std::make_unique<V4l2OutputSink>(sink.substr(5), output.v4l2Format));
-	if (sink == "hdmi" || startsWith(sink, "hdmi:")) {
+	if (sink == "hdmi" || startsWith(sink, "hdmi:") || sink == "hdmi-gl" || startsWith(sink, "hdmi-gl:")) {
 #if MOODCAM_HAVE_DRM
-		return std::unique_ptr<VideoSink>(std::make_unique<DrmSink>(sink == "hdmi" ? std::string() : sink.substr(5)));
+		const bool gl = startsWith(sink, "hdmi-gl");
+		const std::size_t card = gl ? 8 : 5;
+		return std::unique_ptr<VideoSink>(std::make_unique<DrmSink>(sink.size() > card ? sink.substr(card) : std::string(),
+									    systemDrmApi(), gl ? DrmScanout::Gl : DrmScanout::Dumb));
 #else
 		return unavailable("output '" + sink + "': this build has no DRM/KMS (MOODCAM_WITH_DRM)");
 #endif

@@ -74,6 +74,12 @@ if(MOODCAM_HAVE_DRM)
   add_library(moodcam_platform_drm STATIC drm/drm_api.cpp drm/drm_sink.cpp)
   target_link_libraries(moodcam_platform_drm PUBLIC moodcam_core moodcam_platform_system PkgConfig::MOODCAM_DRM)
   target_compile_definitions(moodcam_platform_drm PUBLIC MOODCAM_HAVE_DRM=1)
+  # The GPU path (hdmi-gl): GLES into GBM buffers of the display's card.
+  if(MOODCAM_HAVE_GLES)
+    target_sources(moodcam_platform_drm PRIVATE drm/gl_scanout.cpp)
+    target_link_libraries(moodcam_platform_drm PRIVATE PkgConfig::MOODCAM_GLES)
+    target_compile_definitions(moodcam_platform_drm PUBLIC MOODCAM_HAVE_GL_SCANOUT=1)
+  endif()
 endif()
 
 # The compositor on OpenGL ES 3 through a headless EGL context: GBM on the box, Mesa's surfaceless

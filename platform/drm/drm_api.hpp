@@ -39,6 +39,16 @@ struct DrmMode {
 	bool operator==(const DrmMode &) const = default;
 };
 
+// Where a frame lands on the display, in display pixels (row 0 at the top).
+struct DrmSinkRect {
+	int x = 0;
+	int y = 0;
+	int width = 0;
+	int height = 0;
+
+	bool operator==(const DrmSinkRect &) const = default;
+};
+
 struct DrmResources {
 	std::vector<std::uint32_t> connectors;
 	std::vector<std::uint32_t> encoders;

@@ -2,6 +2,9 @@
 #include "platform/drm/drm_sink.hpp"
 
 #include "core/base/color_convert.hpp"
+#if MOODCAM_HAVE_GL_SCANOUT
+#include "platform/drm/gl_scanout.hpp"
+#endif
 
 #include <algorithm>
 #include <cerrno>
@@ -112,7 +115,9 @@ struct DrmSink::Display {
 	std::uint32_t crtcId = 0;
 };
 
-DrmSink::DrmSink(std::string cardPath, DrmApi &api) : requestedPath_(std::move(cardPath)), api_(api), cardPath_(requestedPath_) {}
+DrmSink::DrmSink(std::string cardPath, DrmApi &api, DrmScanout scanout)
+	: requestedPath_(std::move(cardPath)), api_(api), scanout_(scanout), cardPath_(requestedPath_)
+{}
 
 DrmSink::~DrmSink() { (void)close(); }
 
@@ -154,12 +159,28 @@ Status DrmSink::open(const SinkFormat &format)
 	saved.id = crtcId_;
 	savedCrtc_ = saved;
 
-	for (int b = 0; b < 2; ++b) {
-		Status st = buffers_[b].create(api_, fd_.get(), mode_.width, mode_.height, cardPath_);
-		if (!st.isOk())
-			return fail(std::move(st));
-		std::memset(buffers_[b].pixels(), 0, buffers_[b].sizeBytes());
-		drawn_[b] = {};
+	std::uint32_t firstFb = 0;
+	if (scanout_ == DrmScanout::Gl) {
+#if MOODCAM_HAVE_GL_SCANOUT
+		auto gl = GlScanout::create(api_, fd_.get(), cardPath_, mode_.width, mode_.height, format.width, format.height);
+		if (!gl.isOk())
+			return fail(gl.status());
+		gl_ = std::move(gl).value();
+		firstFb = gl_->presentBlack();
+		if (firstFb == 0)
+			return fail(unavailable(gl_->lastError()));
+#else
+		return fail(unavailable("hdmi-gl: this build draws the display on the CPU only (no MOODCAM_WITH_GLES)"));
+#endif
+	} else {
+		for (int b = 0; b < 2; ++b) {
+			Status st = buffers_[b].create(api_, fd_.get(), mode_.width, mode_.height, cardPath_);
+			if (!st.isOk())
+				return fail(std::move(st));
+			std::memset(buffers_[b].pixels(), 0, buffers_[b].sizeBytes());
+			drawn_[b] = {};
+		}
+		firstFb = buffers_[0].fbId();
 	}
 	sourceXBytes_.assign(static_cast<std::size_t>(mode_.width), 0);
 	sourceY_.assign(static_cast<std::size_t>(mode_.height), 0);
@@ -171,7 +192,7 @@ Status DrmSink::open(const SinkFormat &format)
 	maxHeight_ = format.height;
 	flipWaitMs_ = std::clamp(static_cast<int>(std::ceil(1000.0 / format.fps)), 1, kMaxFlipWaitMs);
 
-	if (api_.setCrtc(fd_.get(), crtcId_, buffers_[0].fbId(), 0, 0, &connectorId_, 1, &mode_) < 0) {
+	if (api_.setCrtc(fd_.get(), crtcId_, firstFb, 0, 0, &connectorId_, 1, &mode_) < 0) {
 		const int error = errno;
 		return fail(drmStatus("drmModeSetCrtc", cardPath_, error, setCrtcHint(error)));
 	}
@@ -315,6 +336,10 @@ DrmSink::FlipWait DrmSink::waitForFlip(int timeoutMs) noexcept
 	if (flips > 0) {
 		flipPending_ = false;
 		flipsCompleted_ += flips;
+#if MOODCAM_HAVE_GL_SCANOUT
+		if (gl_)
+			gl_->released();
+#endif
 	}
 	return flipPending_ ? FlipWait::TimedOut : FlipWait::Done;
 }
@@ -333,37 +358,39 @@ void DrmSink::layoutFor(int frameWidth, int frameHeight) noexcept
 	layoutHeight_ = frameHeight;
 }
 
-bool DrmSink::draw(const ImageView &frame, int buffer) noexcept
+const ImageView *DrmSink::packed(const ImageView &frame, ImageView &converted) noexcept
 {
-	ImageView bgr;
 	const ImageView *src = &frame;
 	if (frame.format == PixelFormat::Yuyv || frame.format == PixelFormat::Nv12) {
 		if (frame.width > maxWidth_ || frame.height > maxHeight_) {
 			error_.set("hdmi on %s: a %dx%d %s frame is larger than the %dx%d the sink was opened for", cardPath_.c_str(),
 				   frame.width, frame.height, pixelFormatName(frame.format), maxWidth_, maxHeight_);
-			return false;
+			return nullptr;
 		}
-		bgr = packedView(bgr_.data(), PixelFormat::Bgr888, frame.width, frame.height);
+		converted = packedView(bgr_.data(), PixelFormat::Bgr888, frame.width, frame.height);
 		const bool planesOk = frame.format != PixelFormat::Nv12 || frame.planes[1] != nullptr;
-		if (!planesOk || !convertImage(frame, bgr)) {
+		if (!planesOk || !convertImage(frame, converted)) {
 			error_.set("hdmi on %s: cannot convert a %dx%d %s frame", cardPath_.c_str(), frame.width, frame.height,
 				   pixelFormatName(frame.format));
-			return false;
+			return nullptr;
 		}
-		src = &bgr;
+		src = &converted;
 	}
 	if (src->width != layoutWidth_ || src->height != layoutHeight_)
 		layoutFor(src->width, src->height);
+	return src;
+}
 
+void DrmSink::draw(const ImageView &src, int buffer) noexcept
+{
 	DrmDumbFramebuffer &fb = buffers_[buffer];
 	if (drawn_[buffer] != rect_ && drawn_[buffer].width > 0)
 		std::memset(fb.pixels(), 0, fb.sizeBytes());
-	if (src->format == PixelFormat::Rgb888)
-		scaleToXrgb<0, 2>(*src, rect_, sourceXBytes_.data(), sourceY_.data(), fb.pixels(), fb.pitchBytes());
+	if (src.format == PixelFormat::Rgb888)
+		scaleToXrgb<0, 2>(src, rect_, sourceXBytes_.data(), sourceY_.data(), fb.pixels(), fb.pitchBytes());
 	else
-		scaleToXrgb<2, 0>(*src, rect_, sourceXBytes_.data(), sourceY_.data(), fb.pixels(), fb.pitchBytes());
+		scaleToXrgb<2, 0>(src, rect_, sourceXBytes_.data(), sourceY_.data(), fb.pixels(), fb.pitchBytes());
 	drawn_[buffer] = rect_;
-	return true;
 }
 
 bool DrmSink::write(const ImageView &frame) noexcept
@@ -391,11 +418,31 @@ bool DrmSink::write(const ImageView &frame) noexcept
 			return false;
 		}
 	}
-	const int back = 1 - front_;
-	if (!draw(frame, back))
+	ImageView converted;
+	const ImageView *src = packed(frame, converted);
+	if (src == nullptr)
 		return false;
-	if (api_.pageFlip(fd_.get(), crtcId_, buffers_[back].fbId()) < 0) {
+	const int back = 1 - front_;
+	std::uint32_t fbId = 0;
+#if MOODCAM_HAVE_GL_SCANOUT
+	if (gl_) {
+		fbId = gl_->present(*src, rect_);
+		if (fbId == 0) {
+			error_.set("%s", gl_->lastError());
+			return false;
+		}
+	}
+#endif
+	if (fbId == 0) {
+		draw(*src, back);
+		fbId = buffers_[back].fbId();
+	}
+	if (api_.pageFlip(fd_.get(), crtcId_, fbId) < 0) {
 		const int error = errno;
+#if MOODCAM_HAVE_GL_SCANOUT
+		if (gl_)
+			gl_->notFlipped();
+#endif
 		char text[128];
 		if (error == EBUSY) {
 			++framesDropped_;
@@ -437,6 +484,9 @@ Status DrmSink::close()
 		}
 		crtcTaken_ = false;
 	}
+#if MOODCAM_HAVE_GL_SCANOUT
+	gl_.reset(); // its framebuffers and GBM buffers, while the card is still open
+#endif
 	for (DrmDumbFramebuffer &fb : buffers_) {
 		const int error = fb.reset();
 		if (error != 0)
@@ -482,6 +532,10 @@ std::string DrmSink::description() const
 	text += " @";
 	text += std::to_string(mode_.refreshHz);
 	text += " Hz";
+#if MOODCAM_HAVE_GL_SCANOUT
+	if (gl_)
+		text += ", drawn by GLES on " + gl_->renderer();
+#endif
 	return text;
 }
 

@@ -6,28 +6,26 @@
 #include "platform/api/video_sink.hpp"
 #include "platform/drm/drm_api.hpp"
 
+#include <memory>
+
 #include <cstdint>
 #include <string>
 #include <vector>
 
 namespace moodcam {
 
-// Where a frame lands on the display, in display pixels.
-struct DrmSinkRect {
-	int x = 0;
-	int y = 0;
-	int width = 0;
-	int height = 0;
+class GlScanout;
 
-	bool operator==(const DrmSinkRect &) const = default;
-};
+// How frames reach the display's buffers: scaled on the CPU into dumb buffers, or drawn by GLES into
+// GBM buffers of the card (builds with MOODCAM_WITH_GLES).
+enum class DrmScanout { Dumb, Gl };
 
 class DrmSink final : public VideoSink
 {
 public:
 	// cardPath: "/dev/dri/card1", or empty for the first of /dev/dri/card0..card3 with a connected
 	// display. api must outlive the sink.
-	explicit DrmSink(std::string cardPath = {}, DrmApi &api = systemDrmApi());
+	explicit DrmSink(std::string cardPath = {}, DrmApi &api = systemDrmApi(), DrmScanout scanout = DrmScanout::Dumb);
 	~DrmSink() override;
 	DrmSink(const DrmSink &) = delete;
 	DrmSink &operator=(const DrmSink &) = delete;
@@ -72,10 +70,14 @@ private:
 	Status probeCard(DrmFd fd, const std::string &path, Display &out);
 	FlipWait waitForFlip(int timeoutMs) noexcept;
 	void layoutFor(int frameWidth, int frameHeight) noexcept;
-	bool draw(const ImageView &frame, int buffer) noexcept;
+	// The frame as BGR / RGB (YUYV and NV12 converted into bgr_), null on failure; lays it out.
+	const ImageView *packed(const ImageView &frame, ImageView &converted) noexcept;
+	void draw(const ImageView &frame, int buffer) noexcept;
 
 	std::string requestedPath_;
 	DrmApi &api_;
+	DrmScanout scanout_;
+	std::unique_ptr<GlScanout> gl_; // with DrmScanout::Gl, once open
 	std::string cardPath_;
 	DrmFd fd_;
 	bool master_ = false;

@@ -74,3 +74,27 @@ TEST(PlatformFactory, V4l2SinkNamesAMissingLoopbackNode)
 	EXPECT_EQ(makeSink(out).status().code(), StatusCode::Unavailable);
 #endif
 }
+
+TEST(PlatformFactory, HdmiSinksTakeTheirCardAndHowTheyDraw)
+{
+	OutputConfig out;
+	for (const char *sink : { "hdmi", "hdmi:/nonexistent/card7", "hdmi-gl", "hdmi-gl:/nonexistent/card7" }) {
+		out.sink = sink;
+		auto made = makeSink(out);
+#if MOODCAM_HAVE_DRM
+		ASSERT_TRUE(made.isOk()) << sink << ": " << made.status().message();
+		const std::string card = std::string(sink).find(':') != std::string::npos ? "/nonexistent/card7" : "the first of";
+		EXPECT_NE(made.value()->description().find("hdmi on " + card), std::string::npos) << made.value()->description();
+		// A card that is not there: named, with the cause. (Not the search: it would take a display.)
+		if (card == "the first of")
+			continue;
+		Status st = made.value()->open(SinkFormat { 64, 48, 30.0 });
+		ASSERT_FALSE(st.isOk()) << sink;
+		EXPECT_NE(st.message().find("open on /nonexistent/card7: No such file or directory"), std::string::npos) << st.message();
+#else
+		EXPECT_EQ(made.status().code(), StatusCode::Unavailable) << sink;
+#endif
+	}
+	out.sink = "hdmi-glx";
+	EXPECT_FALSE(makeSink(out).isOk());
+}

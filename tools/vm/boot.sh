@@ -47,9 +47,12 @@ rm -f "$SHARE/suite.rc" "$SHARE/suite.log" "$SHARE/console.log"
 # TCG only: KVM guests hang on this kind of machine. -snapshot keeps rootfs.img pristine (writes go
 # to a temporary overlay). panic=1 with -no-reboot turns a kernel panic into a quick qemu exit
 # instead of a wait for the timeout. No NIC: the suite gets everything through the share.
+# No AVX: with qemu 7.2's TCG emulating AVX2, llvmpipe's texture sampling (the hdmi-gl sink's
+# textured draw) faulted in its JIT code on a wild address, in every process after the first few,
+# with the shader cache cleared too; with AVX and AVX2 off it ran every time (docs/devices.md).
 qemu=(
     qemu-system-x86_64
-    -accel tcg -cpu max -m 2048 -smp 2
+    -accel tcg -cpu max,avx=off,avx2=off -m 2048 -smp 2
     -nographic -vga none -monitor none -serial "file:$SHARE/console.log"
     -no-reboot -snapshot
     -drive "file=$IMAGE/rootfs.img,format=raw,if=virtio"

@@ -226,22 +226,41 @@ crtc_state() {
         on && /allocated by = / { sub(/.*allocated by = /, ""); by = $0 } on && /^\t\tsize=/ { print fb, by, substr($1, 6); exit }' \
         "/sys/kernel/debug/dri/${1#/dev/dri/card}/state" 2>/dev/null
 }
-for drv in 'bochs*' virtio_gpu; do
-    name="drm_${drv//\*/}"
-    card="$(card_of "$drv")" || card=""
-    if [[ -z "$card" ]]; then
-        fail "$name" "no DRM card driven by $drv ($(for c in /sys/class/drm/card[0-9]; do echo -n "${c##*/}: $(readlink -f "$c/device/driver") $(grep DRIVER "$c/device/uevent") "; done))"
-        continue
-    fi
+# One frame of what the CRTC scans out, through ffmpeg's kmsgrab (the kernel's own framebuffer,
+# mapped as a dmabuf), as raw BGR0 at the mode's size; then, by signalstats, whether the frame sits
+# letterboxed where the sink puts it: the bars black (Y at most 17, no saturation), the picture
+# between them in colour.
+grab_letterbox() { # CARD WIDTH HEIGHT RECT_X RECT_WIDTH OUT
+    local card="$1" w="$2" h="$3" x="$4" rw="$5" out="$6" bar stats_bar stats_pic
+    ffmpeg -loglevel error -y -device "$card" -f kmsgrab -i - -frames:v 1 -vf 'hwdownload,format=bgr0' -f rawvideo "$out.raw" \
+        2>"$out.log" || {
+        # bochs-drm's buffers live in VRAM, which the kernel cannot export (PRIME: ENOSYS).
+        grep -q 'Failed to get PRIME fd' "$out.log" && { echo "$(basename "$card")'s framebuffers cannot be exported as dmabufs (PRIME: $(grep -o 'Function not implemented' "$out.log" | head -1)), so kmsgrab cannot map them"; return 2; }
+        echo "kmsgrab failed: $(head -c 300 "$out.log")"; return 1; }
+    bar=$((x > 8 ? x - 4 : 0))
+    [[ $bar -gt 0 ]] || { echo "no bar to look at (picture at x $x)"; return 1; }
+    stats() { ffmpeg -loglevel error -f rawvideo -pix_fmt bgr0 -s "${w}x$h" -i "$out.raw" \
+        -vf "crop=$1:$h:$2:0,signalstats,metadata=print:file=-" -f null - 2>/dev/null | tr '\n' ' '; }
+    stats_bar="$(stats "$bar" 0)"
+    stats_pic="$(stats $((rw - 16)) $((x + 8)))"
+    val() { sed -n "s/.*lavfi.signalstats.$1=\([0-9.]*\).*/\1/p" <<<"$2"; }
+    local bar_y bar_sat pic_sat
+    bar_y="$(val YMAX "$stats_bar")"; bar_sat="$(val SATMAX "$stats_bar")"; pic_sat="$(val SATAVG "$stats_pic")"
+    echo "bar Y max ${bar_y:-?} saturation max ${bar_sat:-?}, picture saturation mean ${pic_sat:-?}"
+    [[ -n "$bar_y" && -n "$pic_sat" ]] && awk -v y="$bar_y" -v s="$bar_sat" -v p="$pic_sat" 'BEGIN { exit !(y <= 17 && s <= 2 && p >= 20) }'
+}
+# The sink on a card: HDMI through dumb buffers (hdmi:) or drawn by GLES into GBM buffers (hdmi-gl:).
+drm_case() { # NAME CARD SINK
+    local name="$1" card="$2" sink="$3" conn_dir connector preferred before during after pid grabbed=""
     conn_dir="$(for d in /sys/class/drm/"$(basename "$card")"-*; do [[ "$(cat "$d/status")" == connected ]] && echo "$d" && break; done)"
     connector="${conn_dir##*/$(basename "$card")-}"
     preferred="$(head -1 "$conn_dir/modes" 2>/dev/null)"
     before="$(crtc_state "$card")"
-    printf '[input]\nsource = "test-pattern"\nwidth = 640\nheight = 480\nfps = 30.0\nrealtime = true\n[output]\nsink = "hdmi:%s"\n' "$card" >/tmp/drm.toml
+    printf '[input]\nsource = "test-pattern"\nwidth = 640\nheight = 480\nfps = 30.0\nrealtime = true\n[output]\nsink = "%s:%s"\n' "$sink" "$card" >/tmp/drm.toml
     moodcam --config /tmp/drm.toml --stats >"$logs/$name.json" 2>"$logs/$name.log" &
     pid=$!
     # Sampled until the firmware's framebuffer is on the CRTC (under TCG it starts in 5-10 s), then
-    # a few seconds of frames, then SIGTERM as systemd stops it.
+    # a few seconds of frames, one of them grabbed, then SIGTERM as systemd stops it.
     during="$before"
     for _ in $(seq 1 60); do
         kill -0 "$pid" 2>/dev/null || break
@@ -249,10 +268,24 @@ for drv in 'bochs*' virtio_gpu; do
         [[ "$during" != "$before" ]] && break
         sleep 0.5
     done
-    sleep 3
+    sleep 2
+    # 640x480 on the preferred mode: the width the sink's fitRect() gives, centred.
+    local mw="${preferred%x*}" mh="${preferred#*x}" rw rx
+    rw=$(((2 * 640 * mh + 480) / 960)); [[ $rw -gt $mw ]] && rw=$mw
+    rx=$(((mw - rw) / 2))
+    if kill -0 "$pid" 2>/dev/null; then
+        grabbed="$(grab_letterbox "$card" "$mw" "$mh" "$rx" "$rw" "$logs/$name-grab")"
+        case $? in
+        0) grabbed="ok: $grabbed" ;;
+        2) grabbed="skip: $grabbed" ;;
+        *) grabbed="bad: ${grabbed:-no output}" ;;
+        esac
+    fi
+    sleep 1
     stop_firmware "$pid"
     after="$(crtc_state "$card")"
-    opened="$(grep -o 'output: hdmi on [^"]* Hz' "$logs/$name.log" | head -1)"
+    local opened summary shown dropped flips frames_out
+    opened="$(grep -o 'output: hdmi on [^"]* Hz[^"]*' "$logs/$name.log" | head -1)"
     summary="$(grep -o 'output: hdmi on [^"]*page flips completed [0-9]*' "$logs/$name.log" | head -1)"
     shown="$(sed -n 's/.*frames shown \([0-9]*\).*/\1/p' <<<"$summary")"
     dropped="$(sed -n 's/.*dropped \([0-9]*\).*/\1/p' <<<"$summary")"
@@ -263,7 +296,7 @@ for drv in 'bochs*' virtio_gpu; do
         "$dropped" -eq 0 && "$flips" -ge $((shown - 1)) && "$shown" -gt 0 ]]; then
         pass "$name" "${opened#output: } (the connected connector, its preferred mode); $shown frames shown, $flips flips completed, 0 dropped"
     else
-        fail "$name" "rc $rc, opened '${opened:-nothing}' (expected $card $connector $preferred), '${summary:-no summary}', frames out ${frames_out:-none} (see logs/$name.log)"
+        fail "$name" "rc $rc, opened '${opened:-nothing}' (expected $card $connector $preferred), '${summary:-no summary}', frames out ${frames_out:-none} (see logs/$name.log: $(grep -m1 -i 'error\|fail' "$logs/$name.log" | head -c 300))"
     fi
     # While the firmware runs the CRTC shows its framebuffers; at exit the console's again.
     if [[ -n "$before" && "$after" == "$before" && "$during" == *" moodcam "* ]]; then
@@ -271,6 +304,22 @@ for drv in 'bochs*' virtio_gpu; do
     else
         fail "${name}_console" "CRTC before '${before:-none}', during '${during:-none}', after '${after:-none}'"
     fi
+    if [[ "$grabbed" == ok:* ]]; then
+        pass "${name}_content" "the scanned-out frame (kmsgrab) has the picture letterboxed at x $rx, $rw wide, in $preferred: ${grabbed#ok: }"
+    elif [[ "$grabbed" == skip:* ]]; then
+        skip "${name}_content" "${grabbed#skip: }; the virtio_gpu case reads the same sink's frame back"
+    else
+        fail "${name}_content" "the scanned-out frame: ${grabbed:-not grabbed, the firmware had stopped}"
+    fi
+}
+for drv in 'bochs*' virtio_gpu; do
+    card="$(card_of "$drv")" || card=""
+    if [[ -z "$card" ]]; then
+        fail "drm_${drv//\*/}" "no DRM card driven by $drv ($(for c in /sys/class/drm/card[0-9]; do echo -n "${c##*/}: $(readlink -f "$c/device/driver") $(grep DRIVER "$c/device/uevent") "; done))"
+        continue
+    fi
+    drm_case "drm_${drv//\*/}" "$card" hdmi
+    drm_case "drm_gl_${drv//\*/}" "$card" hdmi-gl
 done
 
 # --- GPIO buttons: a gpio-sim chip (the module built for this kernel with the image, as Debian

@@ -1,0 +1,375 @@
+// GBM surface, EGL window surface and one textured quad per frame, on the display's own card.
+#include "platform/drm/gl_scanout.hpp"
+
+#include <EGL/egl.h>
+#include <EGL/eglext.h>
+#include <GLES3/gl3.h>
+#include <gbm.h>
+
+#include <cerrno>
+#include <cstring>
+
+namespace moodcam {
+
+namespace {
+
+constexpr const char *kVertexShader = R"(#version 300 es
+// A quad over the viewport; the texture's row 0 (the frame's top) at the top of the display.
+uniform vec2 u_extent; // the frame's share of the texture
+out vec2 v_uv;
+void main() {
+	vec2 corner = vec2(float(gl_VertexID & 1), float(gl_VertexID >> 1));
+	v_uv = vec2(corner.x, 1.0 - corner.y) * u_extent;
+	gl_Position = vec4(corner * 2.0 - 1.0, 0.0, 1.0);
+}
+)";
+
+constexpr const char *kFragmentShader = R"(#version 300 es
+precision mediump float;
+uniform sampler2D u_frame;
+uniform bool u_bgr; // bytes B, G, R uploaded as R, G, B
+in vec2 v_uv;
+out vec4 colour;
+void main() {
+	vec3 c = texture(u_frame, v_uv).rgb;
+	colour = vec4(u_bgr ? c.bgr : c, 1.0);
+}
+)";
+
+const char *eglErrorText(EGLint error) noexcept
+{
+	switch (error) {
+	case EGL_BAD_ALLOC:
+		return "EGL_BAD_ALLOC";
+	case EGL_BAD_CONFIG:
+		return "EGL_BAD_CONFIG";
+	case EGL_BAD_MATCH:
+		return "EGL_BAD_MATCH";
+	case EGL_BAD_NATIVE_WINDOW:
+		return "EGL_BAD_NATIVE_WINDOW";
+	case EGL_BAD_SURFACE:
+		return "EGL_BAD_SURFACE";
+	case EGL_BAD_DISPLAY:
+		return "EGL_BAD_DISPLAY";
+	case EGL_BAD_CONTEXT:
+		return "EGL_BAD_CONTEXT";
+	case EGL_BAD_PARAMETER:
+		return "EGL_BAD_PARAMETER";
+	case EGL_NOT_INITIALIZED:
+		return "EGL_NOT_INITIALIZED";
+	default:
+		return "an EGL error";
+	}
+}
+
+// The KMS framebuffer of one GBM buffer, removed when GBM destroys the buffer.
+struct BufferFb {
+	DrmApi *api;
+	int fd;
+	std::uint32_t fbId;
+};
+
+void destroyBufferFb(gbm_bo *, void *data)
+{
+	auto *fb = static_cast<BufferFb *>(data);
+	(void)fb->api->rmFb(fb->fd, fb->fbId);
+	delete fb;
+}
+
+GLuint compile(GLenum type, const char *source, std::string &log)
+{
+	const GLuint shader = glCreateShader(type);
+	glShaderSource(shader, 1, &source, nullptr);
+	glCompileShader(shader);
+	GLint ok = GL_FALSE;
+	glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+	if (ok != GL_TRUE) {
+		char text[512] = {};
+		glGetShaderInfoLog(shader, sizeof(text), nullptr, text);
+		log = text;
+		glDeleteShader(shader);
+		return 0;
+	}
+	return shader;
+}
+
+} // namespace
+
+struct GlScanout::Impl {
+	DrmApi *api = nullptr;
+	int fd = -1;
+	std::string card;
+	int width = 0, height = 0, maxWidth = 0, maxHeight = 0;
+	gbm_device *gbm = nullptr;
+	gbm_surface *surface = nullptr;
+	EGLDisplay display = EGL_NO_DISPLAY;
+	EGLContext context = EGL_NO_CONTEXT;
+	EGLSurface window = EGL_NO_SURFACE;
+	GLuint program = 0, texture = 0, vao = 0;
+	GLint extent = -1, bgr = -1;
+	gbm_bo *shown = nullptr; // on the display (or on its way out once pending is set)
+	gbm_bo *pending = nullptr; // flipped to, not yet reported done
+
+	~Impl()
+	{
+		if (display != EGL_NO_DISPLAY) {
+			// The names are this context's: deleted only with it current, never in another one.
+			if (context != EGL_NO_CONTEXT && eglMakeCurrent(display, window, window, context)) {
+				if (program != 0)
+					glDeleteProgram(program);
+				if (texture != 0)
+					glDeleteTextures(1, &texture);
+				if (vao != 0)
+					glDeleteVertexArrays(1, &vao);
+				eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+			}
+			if (surface != nullptr) {
+				if (shown != nullptr)
+					gbm_surface_release_buffer(surface, shown);
+				if (pending != nullptr)
+					gbm_surface_release_buffer(surface, pending);
+			}
+			if (window != EGL_NO_SURFACE)
+				eglDestroySurface(display, window);
+			if (context != EGL_NO_CONTEXT)
+				eglDestroyContext(display, context);
+			eglTerminate(display);
+		}
+		if (surface != nullptr)
+			gbm_surface_destroy(surface);
+		if (gbm != nullptr)
+			gbm_device_destroy(gbm);
+	}
+
+	bool makeCurrent() const noexcept { return eglGetCurrentContext() == context || eglMakeCurrent(display, window, window, context); }
+	// open() and write() may run on different threads, and a context current on one cannot be made
+	// current on another: each draw takes it and lets it go.
+	void release() const noexcept { eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT); }
+};
+
+GlScanout::GlScanout(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+GlScanout::~GlScanout() = default;
+
+Result<std::unique_ptr<GlScanout>> GlScanout::create(DrmApi &api, int fd, const std::string &cardPath, int width, int height, int maxWidth,
+						     int maxHeight)
+{
+	auto impl = std::make_unique<Impl>();
+	Impl &m = *impl;
+	m.api = &api;
+	m.fd = fd;
+	m.card = cardPath;
+	m.width = width;
+	m.height = height;
+	m.maxWidth = maxWidth;
+	m.maxHeight = maxHeight;
+	const std::string what = "hdmi-gl on " + cardPath;
+	const auto eglFailed = [&what](const char *call) {
+		return unavailable(what + ": " + call + " failed (" + eglErrorText(eglGetError()) + ")");
+	};
+
+	m.gbm = gbm_create_device(fd);
+	if (m.gbm == nullptr)
+		return unavailable(what + ": gbm_create_device: Mesa has no GBM driver for this card");
+	m.surface = gbm_surface_create(m.gbm, static_cast<std::uint32_t>(width), static_cast<std::uint32_t>(height), GBM_FORMAT_XRGB8888,
+				       GBM_BO_USE_SCANOUT | GBM_BO_USE_RENDERING);
+	if (m.surface == nullptr)
+		return unavailable(what + ": gbm_surface_create " + std::to_string(width) + "x" + std::to_string(height) +
+				   " XRGB8888 for scanout: " + std::strerror(errno));
+
+	const auto getPlatformDisplay = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
+	if (getPlatformDisplay == nullptr)
+		return unavailable(what + ": EGL has no eglGetPlatformDisplayEXT");
+	m.display = getPlatformDisplay(EGL_PLATFORM_GBM_KHR, m.gbm, nullptr);
+	if (m.display == EGL_NO_DISPLAY)
+		return eglFailed("eglGetPlatformDisplayEXT(GBM)");
+	if (!eglInitialize(m.display, nullptr, nullptr)) {
+		Status s = eglFailed("eglInitialize");
+		m.display = EGL_NO_DISPLAY;
+		return s;
+	}
+	if (!eglBindAPI(EGL_OPENGL_ES_API))
+		return eglFailed("eglBindAPI(EGL_OPENGL_ES_API)");
+
+	// The config whose native visual is the surface's format: GBM refuses a window of another.
+	const EGLint attributes[] = { EGL_SURFACE_TYPE,	   EGL_WINDOW_BIT,     EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8,
+				      EGL_RENDERABLE_TYPE, EGL_OPENGL_ES3_BIT, EGL_NONE };
+	EGLConfig configs[64];
+	EGLint count = 0;
+	if (!eglChooseConfig(m.display, attributes, configs, 64, &count))
+		return eglFailed("eglChooseConfig");
+	EGLConfig config = nullptr;
+	for (EGLint i = 0; i < count && config == nullptr; ++i) {
+		EGLint visual = 0;
+		if (eglGetConfigAttrib(m.display, configs[i], EGL_NATIVE_VISUAL_ID, &visual) &&
+		    visual == static_cast<EGLint>(GBM_FORMAT_XRGB8888))
+			config = configs[i];
+	}
+	if (config == nullptr)
+		return unavailable(what + ": no EGL config renders OpenGL ES 3 into XRGB8888 windows (" + std::to_string(count) +
+				   " window configs)");
+	const EGLint contextAttributes[] = { EGL_CONTEXT_MAJOR_VERSION, 3, EGL_CONTEXT_MINOR_VERSION, 0, EGL_NONE };
+	m.context = eglCreateContext(m.display, config, EGL_NO_CONTEXT, contextAttributes);
+	if (m.context == EGL_NO_CONTEXT)
+		return eglFailed("eglCreateContext (OpenGL ES 3.0)");
+	m.window = eglCreateWindowSurface(m.display, config, reinterpret_cast<EGLNativeWindowType>(m.surface), nullptr);
+	if (m.window == EGL_NO_SURFACE)
+		return eglFailed("eglCreateWindowSurface on the GBM surface");
+	if (!eglMakeCurrent(m.display, m.window, m.window, m.context))
+		return eglFailed("eglMakeCurrent");
+	// One swap per flip: the sink paces the frames, not the swap.
+	eglSwapInterval(m.display, 0);
+
+	std::string log;
+	const GLuint vs = compile(GL_VERTEX_SHADER, kVertexShader, log);
+	const GLuint fs = vs != 0 ? compile(GL_FRAGMENT_SHADER, kFragmentShader, log) : 0;
+	if (fs == 0) {
+		if (vs != 0)
+			glDeleteShader(vs);
+		return internalError(what + ": a shader did not compile: " + log);
+	}
+	m.program = glCreateProgram();
+	glAttachShader(m.program, vs);
+	glAttachShader(m.program, fs);
+	glLinkProgram(m.program);
+	glDeleteShader(vs);
+	glDeleteShader(fs);
+	GLint linked = GL_FALSE;
+	glGetProgramiv(m.program, GL_LINK_STATUS, &linked);
+	if (linked != GL_TRUE)
+		return internalError(what + ": the program did not link");
+	m.extent = glGetUniformLocation(m.program, "u_extent");
+	m.bgr = glGetUniformLocation(m.program, "u_bgr");
+	glGenVertexArrays(1, &m.vao);
+	glGenTextures(1, &m.texture);
+	glBindTexture(GL_TEXTURE_2D, m.texture);
+	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+	glTexStorage2D(GL_TEXTURE_2D, 1, GL_RGB8, maxWidth, maxHeight);
+	if (glGetError() != GL_NO_ERROR)
+		return unavailable(what + ": cannot allocate a " + std::to_string(maxWidth) + "x" + std::to_string(maxHeight) + " texture");
+
+	const GLubyte *renderer = glGetString(GL_RENDERER);
+	std::string rendererText = renderer != nullptr ? reinterpret_cast<const char *>(renderer) : "";
+	m.release();
+	std::unique_ptr<GlScanout> scanout(new GlScanout(std::move(impl)));
+	scanout->renderer_ = std::move(rendererText);
+	return scanout;
+}
+
+std::uint32_t GlScanout::swapAndLock() noexcept
+{
+	Impl &m = *impl_;
+	if (!eglSwapBuffers(m.display, m.window)) {
+		error_.set("hdmi-gl on %s: eglSwapBuffers failed (%s)", m.card.c_str(), eglErrorText(eglGetError()));
+		return 0;
+	}
+	gbm_bo *bo = gbm_surface_lock_front_buffer(m.surface);
+	if (bo == nullptr) {
+		error_.set("hdmi-gl on %s: gbm_surface_lock_front_buffer gave no buffer", m.card.c_str());
+		return 0;
+	}
+	auto *fb = static_cast<BufferFb *>(gbm_bo_get_user_data(bo));
+	if (fb == nullptr) {
+		std::uint32_t fbId = 0;
+		if (m.api->addFb(m.fd, gbm_bo_get_width(bo), gbm_bo_get_height(bo), 24, 32, gbm_bo_get_stride(bo),
+				 gbm_bo_get_handle(bo).u32, fbId) < 0) {
+			const int error = errno;
+			error_.set("hdmi-gl on %s: drmModeAddFB for a GBM buffer: %s", m.card.c_str(), std::strerror(error));
+			gbm_surface_release_buffer(m.surface, bo);
+			return 0;
+		}
+		// Once per GBM buffer (the surface keeps two to four), not per frame.
+		fb = new BufferFb { m.api, m.fd, fbId };
+		gbm_bo_set_user_data(bo, fb, destroyBufferFb);
+	}
+	if (m.pending != nullptr) // a flip never reported done: its buffer is shown now
+		released();
+	m.pending = bo;
+	return fb->fbId;
+}
+
+std::uint32_t GlScanout::presentBlack() noexcept
+{
+	Impl &m = *impl_;
+	if (!m.makeCurrent()) {
+		error_.set("hdmi-gl on %s: eglMakeCurrent failed (%s)", m.card.c_str(), eglErrorText(eglGetError()));
+		return 0;
+	}
+	glViewport(0, 0, m.width, m.height);
+	glClearColor(0.0f, 0.0f, 0.0f, 1.0f);
+	glClear(GL_COLOR_BUFFER_BIT);
+	const std::uint32_t fb = swapAndLock();
+	m.release();
+	return fb;
+}
+
+std::uint32_t GlScanout::present(const ImageView &frame, const DrmSinkRect &rect) noexcept
+{
+	Impl &m = *impl_;
+	if (frame.format != PixelFormat::Bgr888 && frame.format != PixelFormat::Rgb888) {
+		error_.set("hdmi-gl on %s: cannot draw a %s frame", m.card.c_str(), pixelFormatName(frame.format));
+		return 0;
+	}
+	if (frame.width > m.maxWidth || frame.height > m.maxHeight) {
+		error_.set("hdmi-gl on %s: a %dx%d frame is larger than the %dx%d the sink was opened for", m.card.c_str(), frame.width,
+			   frame.height, m.maxWidth, m.maxHeight);
+		return 0;
+	}
+	if (!m.makeCurrent()) {
+		error_.set("hdmi-gl on %s: eglMakeCurrent failed (%s)", m.card.c_str(), eglErrorText(eglGetError()));
+		return 0;
+	}
+	glBindTexture(GL_TEXTURE_2D, m.texture);
+	glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+	if (frame.strides[0] % 3 == 0) {
+		glPixelStorei(GL_UNPACK_ROW_LENGTH, static_cast<GLint>(frame.strides[0] / 3));
+		glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, frame.width, frame.height, GL_RGB, GL_UNSIGNED_BYTE, frame.planes[0]);
+		glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
+	} else { // rows padded to a length GL cannot count in pixels
+		for (int y = 0; y < frame.height; ++y)
+			glTexSubImage2D(GL_TEXTURE_2D, 0, 0, y, frame.width, 1, GL_RGB, GL_UNSIGNED_BYTE, frame.row(0, y));
+	}
+
+	glViewport(0, 0, m.width, m.height);
+	glClearColor(0.0f, 0.0f, 0.0f, 1.0f);
+	glClear(GL_COLOR_BUFFER_BIT);
+	// GL's window origin is the bottom left.
+	glViewport(rect.x, m.height - rect.y - rect.height, rect.width, rect.height);
+	glUseProgram(m.program);
+	glUniform2f(m.extent, static_cast<float>(frame.width) / static_cast<float>(m.maxWidth),
+		    static_cast<float>(frame.height) / static_cast<float>(m.maxHeight));
+	glUniform1i(m.bgr, frame.format == PixelFormat::Bgr888 ? 1 : 0);
+	glBindVertexArray(m.vao);
+	glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+	const GLenum glError = glGetError();
+	if (glError != GL_NO_ERROR) {
+		error_.set("hdmi-gl on %s: drawing the frame: GL error 0x%04x", m.card.c_str(), glError);
+		m.release();
+		return 0;
+	}
+	const std::uint32_t fb = swapAndLock();
+	m.release();
+	return fb;
+}
+
+void GlScanout::notFlipped() noexcept
+{
+	Impl &m = *impl_;
+	if (m.pending != nullptr)
+		gbm_surface_release_buffer(m.surface, m.pending);
+	m.pending = nullptr;
+}
+
+void GlScanout::released() noexcept
+{
+	Impl &m = *impl_;
+	if (m.shown != nullptr)
+		gbm_surface_release_buffer(m.surface, m.shown);
+	m.shown = m.pending;
+	m.pending = nullptr;
+}
+
+} // namespace moodcam
