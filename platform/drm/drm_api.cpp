@@ -193,6 +193,13 @@ public:
 		return 0;
 	}
 
+	int exportDmabuf(int fd, std::uint32_t handle, int &dmabufFd) override
+	{
+		dmabufFd = -1;
+		const int rc = drmPrimeHandleToFD(fd, handle, DRM_CLOEXEC | DRM_RDWR, &dmabufFd);
+		return rc < 0 ? -1 : 0;
+	}
+
 	int mapDumb(int fd, std::uint32_t handle, std::uint64_t &offset) override
 	{
 		drm_mode_map_dumb request {};

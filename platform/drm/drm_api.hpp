@@ -3,6 +3,7 @@
 
 #include "core/base/status.hpp"
 
+#include <cerrno>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -113,6 +114,15 @@ public:
 	// The offset to mmap() the buffer at.
 	virtual int mapDumb(int fd, std::uint32_t handle, std::uint64_t &offset) = 0;
 	virtual int destroyDumb(int fd, std::uint32_t handle) = 0;
+	// drmPrimeHandleToFD: the buffer as a dmabuf (close-on-exec, read-write) another device can import.
+	virtual int exportDmabuf(int fd, std::uint32_t handle, int &dmabufFd)
+	{
+		(void)fd;
+		(void)handle;
+		dmabufFd = -1;
+		errno = ENOSYS;
+		return -1;
+	}
 	// PROT_READ | PROT_WRITE, MAP_SHARED.
 	virtual void *mmap(std::size_t length, int fd, std::uint64_t offset) = 0;
 	virtual int munmap(void *addr, std::size_t length) = 0;
@@ -197,6 +207,7 @@ public:
 
 	explicit operator bool() const noexcept { return fbId_ != 0; }
 	std::uint32_t fbId() const noexcept { return fbId_; }
+	std::uint32_t handle() const noexcept { return handle_; }
 	std::uint8_t *pixels() const noexcept { return pixels_; }
 	std::size_t pitchBytes() const noexcept { return pitchBytes_; }
 	std::size_t sizeBytes() const noexcept { return sizeBytes_; }

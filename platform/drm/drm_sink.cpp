@@ -534,7 +534,7 @@ std::string DrmSink::description() const
 	text += " Hz";
 #if MOODCAM_HAVE_GL_SCANOUT
 	if (gl_)
-		text += ", drawn by GLES on " + gl_->renderer();
+		text += ", drawn by GLES on " + gl_->renderer() + ", " + gl_->framePath();
 #endif
 	return text;
 }

@@ -4,9 +4,14 @@
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #include <GLES3/gl3.h>
+// After gl3.h, which defines what it uses.
+#include <GLES2/gl2ext.h>
+#include <drm_fourcc.h>
 #include <gbm.h>
+#include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 
 namespace moodcam {
@@ -76,6 +81,29 @@ void destroyBufferFb(gbm_bo *, void *data)
 	delete fb;
 }
 
+bool listHas(const char *list, const char *name) noexcept
+{
+	if (list == nullptr)
+		return false;
+	const std::size_t n = std::strlen(name);
+	for (const char *p = std::strstr(list, name); p != nullptr; p = std::strstr(p + n, name))
+		if ((p == list || p[-1] == ' ') && (p[n] == ' ' || p[n] == '\0'))
+			return true;
+	return false;
+}
+
+bool glHasExtension(const char *name) noexcept
+{
+	GLint count = 0;
+	glGetIntegerv(GL_NUM_EXTENSIONS, &count);
+	for (GLint i = 0; i < count; ++i) {
+		const GLubyte *e = glGetStringi(GL_EXTENSIONS, static_cast<GLuint>(i));
+		if (e != nullptr && std::strcmp(reinterpret_cast<const char *>(e), name) == 0)
+			return true;
+	}
+	return false;
+}
+
 GLuint compile(GLenum type, const char *source, std::string &log)
 {
 	const GLuint shader = glCreateShader(type);
@@ -95,6 +123,11 @@ GLuint compile(GLenum type, const char *source, std::string &log)
 
 } // namespace
 
+struct GlScanout::Impl;
+namespace {
+std::string importFrames(GlScanout::Impl &m);
+}
+
 struct GlScanout::Impl {
 	DrmApi *api = nullptr;
 	int fd = -1;
@@ -107,6 +140,15 @@ struct GlScanout::Impl {
 	EGLSurface window = EGL_NO_SURFACE;
 	GLuint program = 0, texture = 0, vao = 0;
 	GLint extent = -1, bgr = -1;
+	// Frames through dmabufs: two linear XRGB8888 dumb buffers of the card, exported and imported
+	// as EGL images, written in turn (a frame's buffer is written again two frames later, after
+	// the flip to the frame between has completed, by when the GPU has long read it).
+	PFNEGLDESTROYIMAGEKHRPROC destroyImage = nullptr;
+	DrmDumbFramebuffer shared[2];
+	EGLImageKHR images[2] = { EGL_NO_IMAGE_KHR, EGL_NO_IMAGE_KHR };
+	GLuint sharedTextures[2] = { 0, 0 };
+	int nextShared = 0;
+	bool imported = false;
 	gbm_bo *shown = nullptr; // on the display (or on its way out once pending is set)
 	gbm_bo *pending = nullptr; // flipped to, not yet reported done
 
@@ -121,6 +163,7 @@ struct GlScanout::Impl {
 					glDeleteTextures(1, &texture);
 				if (vao != 0)
 					glDeleteVertexArrays(1, &vao);
+				glDeleteTextures(2, sharedTextures);
 				eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
 			}
 			if (surface != nullptr) {
@@ -129,6 +172,9 @@ struct GlScanout::Impl {
 				if (pending != nullptr)
 					gbm_surface_release_buffer(surface, pending);
 			}
+			for (EGLImageKHR image : images)
+				if (image != EGL_NO_IMAGE_KHR && destroyImage != nullptr)
+					destroyImage(display, image);
 			if (window != EGL_NO_SURFACE)
 				eglDestroySurface(display, window);
 			if (context != EGL_NO_CONTEXT)
@@ -146,6 +192,96 @@ struct GlScanout::Impl {
 	// current on another: each draw takes it and lets it go.
 	void release() const noexcept { eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT); }
 };
+
+namespace {
+
+// Sets up the dmabuf path where EGL and GL can take it; says which path the frames take.
+std::string importFrames(GlScanout::Impl &m)
+{
+	if (!listHas(eglQueryString(m.display, EGL_EXTENSIONS), "EGL_EXT_image_dma_buf_import"))
+		return "frames uploaded (EGL has no EGL_EXT_image_dma_buf_import)";
+	if (!glHasExtension("GL_OES_EGL_image"))
+		return "frames uploaded (GL has no GL_OES_EGL_image)";
+	const auto createImage = reinterpret_cast<PFNEGLCREATEIMAGEKHRPROC>(eglGetProcAddress("eglCreateImageKHR"));
+	m.destroyImage = reinterpret_cast<PFNEGLDESTROYIMAGEKHRPROC>(eglGetProcAddress("eglDestroyImageKHR"));
+	const auto targetTexture = reinterpret_cast<PFNGLEGLIMAGETARGETTEXTURE2DOESPROC>(eglGetProcAddress("glEGLImageTargetTexture2DOES"));
+	if (createImage == nullptr || m.destroyImage == nullptr || targetTexture == nullptr)
+		return "frames uploaded (no eglCreateImageKHR or glEGLImageTargetTexture2DOES)";
+	glGenTextures(2, m.sharedTextures);
+	for (int b = 0; b < 2; ++b) {
+		Status st = m.shared[b].create(*m.api, m.fd, m.maxWidth, m.maxHeight, m.card);
+		if (!st.isOk())
+			return "frames uploaded (a dumb buffer for the dmabuf: " + st.message() + ")";
+		int dmabuf = -1;
+		if (m.api->exportDmabuf(m.fd, m.shared[b].handle(), dmabuf) < 0) {
+			const int error = errno;
+			return std::string("frames uploaded (exporting a dumb buffer as a dmabuf: ") + std::strerror(error) + ")";
+		}
+		const EGLint attributes[] = { EGL_WIDTH,
+					      m.maxWidth,
+					      EGL_HEIGHT,
+					      m.maxHeight,
+					      EGL_LINUX_DRM_FOURCC_EXT,
+					      static_cast<EGLint>(DRM_FORMAT_XRGB8888),
+					      EGL_DMA_BUF_PLANE0_FD_EXT,
+					      dmabuf,
+					      EGL_DMA_BUF_PLANE0_OFFSET_EXT,
+					      0,
+					      EGL_DMA_BUF_PLANE0_PITCH_EXT,
+					      static_cast<EGLint>(m.shared[b].pitchBytes()),
+					      EGL_NONE };
+		m.images[b] = createImage(m.display, EGL_NO_CONTEXT, EGL_LINUX_DMA_BUF_EXT, nullptr, attributes);
+		const EGLint error = eglGetError();
+		::close(dmabuf); // the image holds its own reference
+		if (m.images[b] == EGL_NO_IMAGE_KHR)
+			return std::string("frames uploaded (eglCreateImageKHR from a dmabuf: ") + eglErrorText(error) + ")";
+		glBindTexture(GL_TEXTURE_2D, m.sharedTextures[b]);
+		glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+		glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+		glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+		glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+		targetTexture(GL_TEXTURE_2D, static_cast<GLeglImageOES>(m.images[b]));
+		if (const GLenum glError = glGetError(); glError != GL_NO_ERROR) {
+			char text[96];
+			std::snprintf(text, sizeof(text), "frames uploaded (a texture from the dmabuf's image: GL error 0x%04x)", glError);
+			return text;
+		}
+	}
+	m.imported = true;
+	return "frames through dmabufs";
+}
+
+// Into the bound RGB8 texture.
+void upload(const ImageView &frame) noexcept
+{
+	glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+	if (frame.strides[0] % 3 == 0) {
+		glPixelStorei(GL_UNPACK_ROW_LENGTH, static_cast<GLint>(frame.strides[0] / 3));
+		glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, frame.width, frame.height, GL_RGB, GL_UNSIGNED_BYTE, frame.planes[0]);
+		glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
+	} else { // rows padded to a length GL cannot count in pixels
+		for (int y = 0; y < frame.height; ++y)
+			glTexSubImage2D(GL_TEXTURE_2D, 0, 0, y, frame.width, 1, GL_RGB, GL_UNSIGNED_BYTE, frame.row(0, y));
+	}
+}
+
+// XRGB8888 is a little-endian word: bytes B, G, R, X.
+void toXrgb(const ImageView &frame, std::uint8_t *pixels, std::size_t pitchBytes) noexcept
+{
+	const int red = frame.format == PixelFormat::Rgb888 ? 0 : 2, blue = 2 - red;
+	for (int y = 0; y < frame.height; ++y) {
+		const std::uint8_t *in = frame.row(0, y);
+		std::uint8_t *out = pixels + static_cast<std::size_t>(y) * pitchBytes;
+		for (int x = 0; x < frame.width; ++x, in += 3, out += 4) {
+			out[0] = in[blue];
+			out[1] = in[1];
+			out[2] = in[red];
+			out[3] = 0xff;
+		}
+	}
+}
+
+} // namespace
 
 GlScanout::GlScanout(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 
@@ -253,9 +389,11 @@ Result<std::unique_ptr<GlScanout>> GlScanout::create(DrmApi &api, int fd, const 
 
 	const GLubyte *renderer = glGetString(GL_RENDERER);
 	std::string rendererText = renderer != nullptr ? reinterpret_cast<const char *>(renderer) : "";
+	std::string frames = importFrames(m);
 	m.release();
 	std::unique_ptr<GlScanout> scanout(new GlScanout(std::move(impl)));
 	scanout->renderer_ = std::move(rendererText);
+	scanout->frames_ = std::move(frames);
 	return scanout;
 }
 
@@ -322,17 +460,17 @@ std::uint32_t GlScanout::present(const ImageView &frame, const DrmSinkRect &rect
 		error_.set("hdmi-gl on %s: eglMakeCurrent failed (%s)", m.card.c_str(), eglErrorText(eglGetError()));
 		return 0;
 	}
-	glBindTexture(GL_TEXTURE_2D, m.texture);
-	glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-	if (frame.strides[0] % 3 == 0) {
-		glPixelStorei(GL_UNPACK_ROW_LENGTH, static_cast<GLint>(frame.strides[0] / 3));
-		glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, frame.width, frame.height, GL_RGB, GL_UNSIGNED_BYTE, frame.planes[0]);
-		glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
-	} else { // rows padded to a length GL cannot count in pixels
-		for (int y = 0; y < frame.height; ++y)
-			glTexSubImage2D(GL_TEXTURE_2D, 0, 0, y, frame.width, 1, GL_RGB, GL_UNSIGNED_BYTE, frame.row(0, y));
+	bool swapRedBlue = frame.format == PixelFormat::Bgr888;
+	if (m.imported) {
+		DrmDumbFramebuffer &buffer = m.shared[m.nextShared];
+		toXrgb(frame, buffer.pixels(), buffer.pitchBytes());
+		glBindTexture(GL_TEXTURE_2D, m.sharedTextures[m.nextShared]);
+		m.nextShared ^= 1;
+		swapRedBlue = false; // the image is sampled as R, G, B whatever the byte order
+	} else {
+		glBindTexture(GL_TEXTURE_2D, m.texture);
+		upload(frame);
 	}
-
 	glViewport(0, 0, m.width, m.height);
 	glClearColor(0.0f, 0.0f, 0.0f, 1.0f);
 	glClear(GL_COLOR_BUFFER_BIT);
@@ -341,7 +479,7 @@ std::uint32_t GlScanout::present(const ImageView &frame, const DrmSinkRect &rect
 	glUseProgram(m.program);
 	glUniform2f(m.extent, static_cast<float>(frame.width) / static_cast<float>(m.maxWidth),
 		    static_cast<float>(frame.height) / static_cast<float>(m.maxHeight));
-	glUniform1i(m.bgr, frame.format == PixelFormat::Bgr888 ? 1 : 0);
+	glUniform1i(m.bgr, swapRedBlue ? 1 : 0);
 	glBindVertexArray(m.vao);
 	glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
 	const GLenum glError = glGetError();

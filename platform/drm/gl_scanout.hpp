@@ -37,15 +37,20 @@ public:
 	std::uint32_t presentBlack() noexcept;
 	const char *lastError() const noexcept { return error_.c_str(); }
 	const std::string &renderer() const noexcept { return renderer_; } // GL_RENDERER
+	// "frames through dmabufs" (two dumb buffers of the card imported as EGL images, the frame
+	// written into one in turn), or "frames uploaded (why not)" (glTexSubImage2D).
+	const std::string &framePath() const noexcept { return frames_; }
+
+	struct Impl;
 
 private:
-	struct Impl;
 	explicit GlScanout(std::unique_ptr<Impl> impl);
 	std::uint32_t swapAndLock() noexcept;
 
 	std::unique_ptr<Impl> impl_;
 	ErrorText error_;
 	std::string renderer_;
+	std::string frames_;
 };
 
 } // namespace moodcam

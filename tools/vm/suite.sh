@@ -304,6 +304,18 @@ drm_case() { # NAME CARD SINK
     else
         fail "${name}_console" "CRTC before '${before:-none}', during '${during:-none}', after '${after:-none}'"
     fi
+    # The GPU path takes frames through dmabufs where the card's EGL can import them.
+    if [[ "$sink" == hdmi-gl ]]; then
+        local path
+        path="$(grep -o 'frames through dmabufs\|frames uploaded ([^)]*)' <<<"$opened" | head -1)"
+        if [[ "$path" == "frames through dmabufs" ]]; then
+            pass "${name}_dmabuf" "frames through dmabufs: two dumb buffers of the card exported with PRIME and imported with EGL_EXT_image_dma_buf_import, every frame written into one and drawn from its image"
+        elif [[ "$card" == "$(card_of virtio_gpu)" ]]; then
+            fail "${name}_dmabuf" "virtio_gpu's EGL imported dmabufs before; now: ${path:-no frame path in '$opened'}"
+        else
+            skip "${name}_dmabuf" "${path:-no frame path logged}"
+        fi
+    fi
     if [[ "$grabbed" == ok:* ]]; then
         pass "${name}_content" "the scanned-out frame (kmsgrab) has the picture letterboxed at x $rx, $rw wide, in $preferred: ${grabbed#ok: }"
     elif [[ "$grabbed" == skip:* ]]; then
