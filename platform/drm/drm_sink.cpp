@@ -4,6 +4,11 @@
 #include "core/base/color_convert.hpp"
 #if MOODCAM_HAVE_GL_SCANOUT
 #include "platform/drm/gl_scanout.hpp"
+#else
+namespace moodcam {
+class GlScanout
+{}; // never made in a build without GLES; complete for the sink's unique_ptr
+} // namespace moodcam
 #endif
 
 #include <algorithm>
