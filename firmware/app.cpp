@@ -230,6 +230,15 @@ int runApp(const std::vector<std::string> &args, StderrFilter *filter)
 	loopSettings.maxFrames = cfg.input.frames;
 	loopSettings.dropWhenBehind = in.live;
 	loopSettings.sideBySide = options.sideBySide;
+	// A live run goes on through failed writes (a file run ends at the first): say so as they start and end.
+	if (in.live)
+		loopSettings.sinkTrouble = [](void *, const char *error) noexcept {
+			if (error != nullptr)
+				std::fprintf(stderr, "moodcam: warning: output: %s (frames are dropped until it takes them again)\n",
+					     error);
+			else
+				std::fprintf(stderr, "moodcam: output: frames go out again\n");
+		};
 	// Everything that can refuse comes before the outputs open (they replace an existing file only
 	// when the run has made a new one, but a run that cannot start should not get that far).
 	if (Status s = loop.configure(loopSettings); !s)

@@ -98,6 +98,7 @@ void FrameLoop::sinkThread() noexcept
 {
 	FrameLease lease;
 	int consecutiveErrors = 0;
+	bool failing = false;
 	for (;;) {
 		const auto r = outQueue_->pop(lease, kPollTimeout);
 		if (r == FrameQueue::PopResult::Closed)
@@ -108,6 +109,9 @@ void FrameLoop::sinkThread() noexcept
 		const bool ok = sink_.write(lease->whole.empty() ? lease->image : lease->whole);
 		const std::int64_t end = clock_.nowNs();
 		outputTimes_.add(end - start);
+		if (ok != !failing && settings_.sinkTrouble != nullptr)
+			settings_.sinkTrouble(settings_.sinkTroubleContext, ok ? nullptr : sink_.lastError());
+		failing = !ok;
 		if (!ok) {
 			counters_.sinkErrors.fetch_add(1, std::memory_order_relaxed);
 			counters_.dropped.fetch_add(1, std::memory_order_relaxed);

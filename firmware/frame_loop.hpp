@@ -26,6 +26,11 @@ struct FrameLoopSettings {
 	// row; single failures are counted and skipped. A non-live run ends at the first failure.
 	int maxConsecutiveSourceErrors = 100;
 	int maxConsecutiveSinkErrors = 100;
+	// Called on the sink thread when a write fails after one that did not (or first), with the
+	// sink's error, and with null when writes go through again: frames a live output drops are said,
+	// once per spell, instead of only counted. Must not block.
+	void (*sinkTrouble)(void *context, const char *error) noexcept = nullptr;
+	void *sinkTroubleContext = nullptr;
 	// Frames twice as wide: the input as captured on the left, the output on the right.
 	bool sideBySide = false;
 };

@@ -9,6 +9,9 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+#include <vector>
+
 #include <thread>
 
 using namespace moodcam;
@@ -218,6 +221,45 @@ TEST(FrameLoop, LiveSinkThatKeepsFailingEndsTheLoopButOneFailureDoesNot)
 		EXPECT_GE(loop.counters().sinkErrors.load(), 10);
 		EXPECT_LE(loop.counters().sinkErrors.load(), 10 + 2 * 2 + 2);
 	}
+}
+
+TEST(FrameLoop, ASpellOfFailedWritesIsToldOnceAndSoIsItsEnd)
+{
+	// Writes 2..4 fail, then the output takes frames again: told at the first failure and at the
+	// first write after, not at each.
+	class FlakySink final : public VideoSink
+	{
+	public:
+		Status open(const SinkFormat &) override { return Status::ok(); }
+		bool write(const ImageView &) noexcept override
+		{
+			const int n = writes++;
+			return n < 2 || n > 4;
+		}
+		const char *lastError() const noexcept override { return "hdmi on card0: frame dropped"; }
+		Status close() override { return Status::ok(); }
+		std::string description() const override { return "flaky"; }
+		int writes = 0;
+	} flaky;
+	struct Told {
+		std::vector<std::string> lines;
+	} told;
+	FakeCameraScript script = smallCamera(true, 20); // 100 fps: the sink keeps up
+	Rig rig(script);
+	FrameLoop loop(rig.camera, rig.pipeline, flaky, rig.clock);
+	FrameLoopSettings settings;
+	settings.dropWhenBehind = true; // a live run goes on through single failures
+	settings.sinkTrouble = [](void *context, const char *error) noexcept {
+		static_cast<Told *>(context)->lines.emplace_back(error != nullptr ? error : "again");
+	};
+	settings.sinkTroubleContext = &told;
+	ASSERT_TRUE(loop.configure(settings).isOk());
+	ASSERT_TRUE(loop.run().isOk());
+	ASSERT_GE(flaky.writes, 6);
+	EXPECT_EQ(loop.counters().sinkErrors.load(), 3);
+	ASSERT_EQ(told.lines.size(), 2u);
+	EXPECT_EQ(told.lines[0], "hdmi on card0: frame dropped");
+	EXPECT_EQ(told.lines[1], "again");
 }
 
 TEST(FrameLoop, StopInterruptsABlockedRead)
