@@ -77,7 +77,7 @@ if(MOODCAM_HAVE_DRM)
   # The GPU path (hdmi-gl): GLES into GBM buffers of the display's card.
   if(MOODCAM_HAVE_GLES)
     target_sources(moodcam_platform_drm PRIVATE drm/gl_scanout.cpp)
-    target_link_libraries(moodcam_platform_drm PRIVATE PkgConfig::MOODCAM_GLES)
+    target_link_libraries(moodcam_platform_drm PRIVATE moodcam_platform_gles PkgConfig::MOODCAM_GLES)
     target_compile_definitions(moodcam_platform_drm PUBLIC MOODCAM_HAVE_GL_SCANOUT=1)
   endif()
 endif()

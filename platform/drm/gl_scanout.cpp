@@ -1,6 +1,8 @@
 // GBM surface, EGL window surface and one textured quad per frame, on the display's own card.
 #include "platform/drm/gl_scanout.hpp"
 
+#include "platform/egl/egl_context.hpp"
+
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #include <GLES3/gl3.h>
@@ -41,32 +43,6 @@ void main() {
 }
 )";
 
-const char *eglErrorText(EGLint error) noexcept
-{
-	switch (error) {
-	case EGL_BAD_ALLOC:
-		return "EGL_BAD_ALLOC";
-	case EGL_BAD_CONFIG:
-		return "EGL_BAD_CONFIG";
-	case EGL_BAD_MATCH:
-		return "EGL_BAD_MATCH";
-	case EGL_BAD_NATIVE_WINDOW:
-		return "EGL_BAD_NATIVE_WINDOW";
-	case EGL_BAD_SURFACE:
-		return "EGL_BAD_SURFACE";
-	case EGL_BAD_DISPLAY:
-		return "EGL_BAD_DISPLAY";
-	case EGL_BAD_CONTEXT:
-		return "EGL_BAD_CONTEXT";
-	case EGL_BAD_PARAMETER:
-		return "EGL_BAD_PARAMETER";
-	case EGL_NOT_INITIALIZED:
-		return "EGL_NOT_INITIALIZED";
-	default:
-		return "an EGL error";
-	}
-}
-
 // The KMS framebuffer of one GBM buffer, removed when GBM destroys the buffer.
 struct BufferFb {
 	DrmApi *api;
@@ -79,29 +55,6 @@ void destroyBufferFb(gbm_bo *, void *data)
 	auto *fb = static_cast<BufferFb *>(data);
 	(void)fb->api->rmFb(fb->fd, fb->fbId);
 	delete fb;
-}
-
-bool listHas(const char *list, const char *name) noexcept
-{
-	if (list == nullptr)
-		return false;
-	const std::size_t n = std::strlen(name);
-	for (const char *p = std::strstr(list, name); p != nullptr; p = std::strstr(p + n, name))
-		if ((p == list || p[-1] == ' ') && (p[n] == ' ' || p[n] == '\0'))
-			return true;
-	return false;
-}
-
-bool glHasExtension(const char *name) noexcept
-{
-	GLint count = 0;
-	glGetIntegerv(GL_NUM_EXTENSIONS, &count);
-	for (GLint i = 0; i < count; ++i) {
-		const GLubyte *e = glGetStringi(GL_EXTENSIONS, static_cast<GLuint>(i));
-		if (e != nullptr && std::strcmp(reinterpret_cast<const char *>(e), name) == 0)
-			return true;
-	}
-	return false;
 }
 
 GLuint compile(GLenum type, const char *source, std::string &log)
@@ -198,9 +151,9 @@ namespace {
 // Sets up the dmabuf path where EGL and GL can take it; says which path the frames take.
 std::string importFrames(GlScanout::Impl &m)
 {
-	if (!listHas(eglQueryString(m.display, EGL_EXTENSIONS), "EGL_EXT_image_dma_buf_import"))
+	if (!eglListHas(eglQueryString(m.display, EGL_EXTENSIONS), "EGL_EXT_image_dma_buf_import"))
 		return "frames uploaded (EGL has no EGL_EXT_image_dma_buf_import)";
-	if (!glHasExtension("GL_OES_EGL_image"))
+	if (!glCurrentContextHas("GL_OES_EGL_image"))
 		return "frames uploaded (GL has no GL_OES_EGL_image)";
 	const auto createImage = reinterpret_cast<PFNEGLCREATEIMAGEKHRPROC>(eglGetProcAddress("eglCreateImageKHR"));
 	m.destroyImage = reinterpret_cast<PFNEGLDESTROYIMAGEKHRPROC>(eglGetProcAddress("eglDestroyImageKHR"));
@@ -234,7 +187,7 @@ std::string importFrames(GlScanout::Impl &m)
 		const EGLint error = eglGetError();
 		::close(dmabuf); // the image holds its own reference
 		if (m.images[b] == EGL_NO_IMAGE_KHR)
-			return std::string("frames uploaded (eglCreateImageKHR from a dmabuf: ") + eglErrorText(error) + ")";
+			return std::string("frames uploaded (eglCreateImageKHR from a dmabuf: ") + eglErrorName(error) + ")";
 		glBindTexture(GL_TEXTURE_2D, m.sharedTextures[b]);
 		glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
 		glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
@@ -301,7 +254,7 @@ Result<std::unique_ptr<GlScanout>> GlScanout::create(DrmApi &api, int fd, const 
 	m.maxHeight = maxHeight;
 	const std::string what = "hdmi-gl on " + cardPath;
 	const auto eglFailed = [&what](const char *call) {
-		return unavailable(what + ": " + call + " failed (" + eglErrorText(eglGetError()) + ")");
+		return unavailable(what + ": " + call + " failed (" + eglErrorName(eglGetError()) + ")");
 	};
 
 	m.gbm = gbm_create_device(fd);
@@ -401,7 +354,7 @@ std::uint32_t GlScanout::swapAndLock() noexcept
 {
 	Impl &m = *impl_;
 	if (!eglSwapBuffers(m.display, m.window)) {
-		error_.set("hdmi-gl on %s: eglSwapBuffers failed (%s)", m.card.c_str(), eglErrorText(eglGetError()));
+		error_.set("hdmi-gl on %s: eglSwapBuffers failed (%s)", m.card.c_str(), eglErrorName(eglGetError()));
 		return 0;
 	}
 	gbm_bo *bo = gbm_surface_lock_front_buffer(m.surface);
@@ -433,7 +386,7 @@ std::uint32_t GlScanout::presentBlack() noexcept
 {
 	Impl &m = *impl_;
 	if (!m.makeCurrent()) {
-		error_.set("hdmi-gl on %s: eglMakeCurrent failed (%s)", m.card.c_str(), eglErrorText(eglGetError()));
+		error_.set("hdmi-gl on %s: eglMakeCurrent failed (%s)", m.card.c_str(), eglErrorName(eglGetError()));
 		return 0;
 	}
 	glViewport(0, 0, m.width, m.height);
@@ -457,7 +410,7 @@ std::uint32_t GlScanout::present(const ImageView &frame, const DrmSinkRect &rect
 		return 0;
 	}
 	if (!m.makeCurrent()) {
-		error_.set("hdmi-gl on %s: eglMakeCurrent failed (%s)", m.card.c_str(), eglErrorText(eglGetError()));
+		error_.set("hdmi-gl on %s: eglMakeCurrent failed (%s)", m.card.c_str(), eglErrorName(eglGetError()));
 		return 0;
 	}
 	bool swapRedBlue = frame.format == PixelFormat::Bgr888;

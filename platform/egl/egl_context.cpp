@@ -20,21 +20,6 @@ namespace moodcam {
 
 namespace {
 
-// Whole-word search in a space-separated extension list ("EGL_KHR_a EGL_KHR_ab").
-bool listHas(const char *list, const char *name) noexcept
-{
-	if (list == nullptr || name == nullptr || name[0] == '\0')
-		return false;
-	const std::size_t length = std::strlen(name);
-	for (const char *p = list; (p = std::strstr(p, name)) != nullptr; p += length) {
-		const bool starts = p == list || p[-1] == ' ';
-		const bool ends = p[length] == '\0' || p[length] == ' ';
-		if (starts && ends)
-			return true;
-	}
-	return false;
-}
-
 // Whatever EGL refuses (no such display, version, memory), the GPU cannot give us a context.
 Status eglFailure(const std::string &what) { return unavailable(what + ": " + eglErrorName(eglGetError())); }
 
@@ -121,6 +106,32 @@ const char *eglErrorName(EGLint error) noexcept
 	}
 }
 
+bool eglListHas(const char *list, const char *name) noexcept
+{
+	if (list == nullptr || name == nullptr || name[0] == '\0')
+		return false;
+	const std::size_t length = std::strlen(name);
+	for (const char *p = list; (p = std::strstr(p, name)) != nullptr; p += length) {
+		const bool starts = p == list || p[-1] == ' ';
+		const bool ends = p[length] == '\0' || p[length] == ' ';
+		if (starts && ends)
+			return true;
+	}
+	return false;
+}
+
+bool glCurrentContextHas(const char *name) noexcept
+{
+	GLint count = 0;
+	glGetIntegerv(GL_NUM_EXTENSIONS, &count);
+	for (GLint i = 0; i < count; ++i) {
+		const GLubyte *e = glGetStringi(GL_EXTENSIONS, static_cast<GLuint>(i));
+		if (e != nullptr && std::strcmp(reinterpret_cast<const char *>(e), name) == 0)
+			return true;
+	}
+	return false;
+}
+
 Result<std::unique_ptr<EglContext>> EglContext::open(EglPlatform platform, std::string renderNode)
 {
 	std::unique_ptr<EglContext> context(new EglContext());
@@ -150,17 +161,17 @@ Status EglContext::init(EglPlatform platform, const std::string &renderNode)
 	}
 
 	const char *clientExtensions = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
-	if (!listHas(clientExtensions, "EGL_EXT_platform_base"))
+	if (!eglListHas(clientExtensions, "EGL_EXT_platform_base"))
 		return unavailable("EGL: the library has no EGL_EXT_platform_base (no headless displays) for " + where);
 	const auto getPlatformDisplay = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
 	if (getPlatformDisplay == nullptr)
 		return unavailable("EGL: eglGetPlatformDisplayEXT is missing although EGL_EXT_platform_base is listed");
 	if (platform == EglPlatform::Gbm) {
-		if (!listHas(clientExtensions, "EGL_KHR_platform_gbm") && !listHas(clientExtensions, "EGL_MESA_platform_gbm"))
+		if (!eglListHas(clientExtensions, "EGL_KHR_platform_gbm") && !eglListHas(clientExtensions, "EGL_MESA_platform_gbm"))
 			return unavailable("EGL: the library has no GBM platform (EGL_KHR_platform_gbm) for " + where);
 		display_ = getPlatformDisplay(EGL_PLATFORM_GBM_KHR, gbm_, nullptr);
 	} else {
-		if (!listHas(clientExtensions, "EGL_MESA_platform_surfaceless"))
+		if (!eglListHas(clientExtensions, "EGL_MESA_platform_surfaceless"))
 			return unavailable("EGL: the library has no EGL_MESA_platform_surfaceless");
 		display_ = getPlatformDisplay(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
 	}
@@ -176,15 +187,15 @@ Status EglContext::init(EglPlatform platform, const std::string &renderNode)
 	retainDisplay(display_);
 
 	const char *displayExtensions = eglQueryString(display_, EGL_EXTENSIONS);
-	if (!listHas(displayExtensions, "EGL_KHR_surfaceless_context"))
+	if (!eglListHas(displayExtensions, "EGL_KHR_surfaceless_context"))
 		return unavailable("EGL on " + where + " has no EGL_KHR_surfaceless_context (a context without a surface)");
-	dmabufImport_ = listHas(displayExtensions, "EGL_EXT_image_dma_buf_import");
+	dmabufImport_ = eglListHas(displayExtensions, "EGL_EXT_image_dma_buf_import");
 	if (!eglBindAPI(EGL_OPENGL_ES_API))
 		return eglFailure("eglBindAPI(EGL_OPENGL_ES_API) on " + where);
 
 	// A context without a config when the display allows it; else any config that does GLES 3.
 	EGLConfig config = EGL_NO_CONFIG_KHR;
-	if (!listHas(displayExtensions, "EGL_KHR_no_config_context")) {
+	if (!eglListHas(displayExtensions, "EGL_KHR_no_config_context")) {
 		const EGLint configAttributes[] = { EGL_RENDERABLE_TYPE, EGL_OPENGL_ES3_BIT, EGL_SURFACE_TYPE, EGL_DONT_CARE, EGL_NONE };
 		EGLint count = 0;
 		if (!eglChooseConfig(display_, configAttributes, &config, 1, &count))
@@ -268,18 +279,6 @@ bool EglContext::makeCurrent() const noexcept
 	return eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, context_) == EGL_TRUE;
 }
 
-bool EglContext::hasGlExtension(const char *name) const noexcept
-{
-	if (!makeCurrent())
-		return false;
-	GLint count = 0;
-	glGetIntegerv(GL_NUM_EXTENSIONS, &count);
-	for (GLint i = 0; i < count; ++i) {
-		const GLubyte *e = glGetStringi(GL_EXTENSIONS, static_cast<GLuint>(i));
-		if (e != nullptr && std::strcmp(reinterpret_cast<const char *>(e), name) == 0)
-			return true;
-	}
-	return false;
-}
+bool EglContext::hasGlExtension(const char *name) const noexcept { return makeCurrent() && glCurrentContextHas(name); }
 
 } // namespace moodcam

@@ -22,6 +22,11 @@ const char *eglPlatformName(EglPlatform platform) noexcept;
 // "EGL_BAD_ALLOC" for EGL_BAD_ALLOC, "EGL error 0x300x" for a code EGL does not define.
 const char *eglErrorName(EGLint error) noexcept;
 
+// Whole-word search in a space-separated extension list ("EGL_KHR_a EGL_KHR_ab").
+bool eglListHas(const char *list, const char *name) noexcept;
+// Whether the GL context current on this thread lists the extension (GL_EXTENSIONS, whole names).
+bool glCurrentContextHas(const char *name) noexcept;
+
 inline constexpr const char *kDefaultRenderNode = "/dev/dri/renderD128";
 
 // Owns the display, the context and, on GBM, the device and its file descriptor. The context has
