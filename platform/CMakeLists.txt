@@ -85,7 +85,7 @@ endif()
 # The compositor on OpenGL ES 3 through a headless EGL context: GBM on the box, Mesa's surfaceless
 # platform elsewhere (MOODCAM_WITH_GLES).
 if(MOODCAM_HAVE_GLES)
-  add_library(moodcam_platform_gles STATIC egl/egl_context.cpp gles/gles_compositor.cpp)
+  add_library(moodcam_platform_gles STATIC egl/egl_context.cpp gles/gl_program.cpp gles/gles_compositor.cpp)
   target_link_libraries(moodcam_platform_gles PUBLIC moodcam_core moodcam_platform_system PkgConfig::MOODCAM_GLES)
   target_compile_definitions(moodcam_platform_gles PUBLIC MOODCAM_HAVE_GLES=1)
 endif()

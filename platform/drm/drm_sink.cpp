@@ -187,8 +187,10 @@ Status DrmSink::open(const SinkFormat &format)
 		}
 		firstFb = buffers_[0].fbId();
 	}
-	sourceXBytes_.assign(static_cast<std::size_t>(mode_.width), 0);
-	sourceY_.assign(static_cast<std::size_t>(mode_.height), 0);
+	if (!gl_) { // the GPU scales on its own
+		sourceXBytes_.assign(static_cast<std::size_t>(mode_.width), 0);
+		sourceY_.assign(static_cast<std::size_t>(mode_.height), 0);
+	}
 	layoutWidth_ = 0;
 	layoutHeight_ = 0;
 	rect_ = {};
@@ -352,6 +354,10 @@ DrmSink::FlipWait DrmSink::waitForFlip(int timeoutMs) noexcept
 void DrmSink::layoutFor(int frameWidth, int frameHeight) noexcept
 {
 	rect_ = fitRect(frameWidth, frameHeight, mode_.width, mode_.height);
+	layoutWidth_ = frameWidth;
+	layoutHeight_ = frameHeight;
+	if (gl_) // the GPU scales: the rect is all it needs
+		return;
 	// Each display pixel samples the source pixel under its centre: floor((i + 0.5) * source / shown).
 	for (int i = 0; i < rect_.width; ++i)
 		sourceXBytes_[static_cast<std::size_t>(i)] =
@@ -359,8 +365,6 @@ void DrmSink::layoutFor(int frameWidth, int frameHeight) noexcept
 	for (int j = 0; j < rect_.height; ++j)
 		sourceY_[static_cast<std::size_t>(j)] =
 			static_cast<int>((std::int64_t { 2 * j + 1 } * frameHeight) / (std::int64_t { 2 } * rect_.height));
-	layoutWidth_ = frameWidth;
-	layoutHeight_ = frameHeight;
 }
 
 const ImageView *DrmSink::packed(const ImageView &frame, ImageView &converted) noexcept

@@ -2,6 +2,7 @@
 #include "platform/drm/gl_scanout.hpp"
 
 #include "platform/egl/egl_context.hpp"
+#include "platform/gles/gl_program.hpp"
 
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
@@ -57,29 +58,7 @@ void destroyBufferFb(gbm_bo *, void *data)
 	delete fb;
 }
 
-GLuint compile(GLenum type, const char *source, std::string &log)
-{
-	const GLuint shader = glCreateShader(type);
-	glShaderSource(shader, 1, &source, nullptr);
-	glCompileShader(shader);
-	GLint ok = GL_FALSE;
-	glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
-	if (ok != GL_TRUE) {
-		char text[512] = {};
-		glGetShaderInfoLog(shader, sizeof(text), nullptr, text);
-		log = text;
-		glDeleteShader(shader);
-		return 0;
-	}
-	return shader;
-}
-
 } // namespace
-
-struct GlScanout::Impl;
-namespace {
-std::string importFrames(GlScanout::Impl &m);
-}
 
 struct GlScanout::Impl {
 	DrmApi *api = nullptr;
@@ -144,13 +123,56 @@ struct GlScanout::Impl {
 	// open() and write() may run on different threads, and a context current on one cannot be made
 	// current on another: each draw takes it and lets it go.
 	void release() const noexcept { eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT); }
+	// Sets up the dmabuf path where EGL and GL can take it; says which path the frames take.
+	std::string importFrames();
 };
 
 namespace {
 
-// Sets up the dmabuf path where EGL and GL can take it; says which path the frames take.
-std::string importFrames(GlScanout::Impl &m)
+// The bound texture: bilinear, edges clamped (the frame's share of it is what is drawn).
+void setLinearClamped() noexcept
 {
+	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+}
+
+// Into the bound RGB8 texture.
+void upload(const ImageView &frame) noexcept
+{
+	glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+	if (frame.strides[0] % 3 == 0) {
+		glPixelStorei(GL_UNPACK_ROW_LENGTH, static_cast<GLint>(frame.strides[0] / 3));
+		glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, frame.width, frame.height, GL_RGB, GL_UNSIGNED_BYTE, frame.planes[0]);
+		glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
+	} else { // rows padded to a length GL cannot count in pixels
+		for (int y = 0; y < frame.height; ++y)
+			glTexSubImage2D(GL_TEXTURE_2D, 0, 0, y, frame.width, 1, GL_RGB, GL_UNSIGNED_BYTE, frame.row(0, y));
+	}
+}
+
+// XRGB8888 is a little-endian word: bytes B, G, R, X.
+void toXrgb(const ImageView &frame, std::uint8_t *pixels, std::size_t pitchBytes) noexcept
+{
+	const int red = frame.format == PixelFormat::Rgb888 ? 0 : 2, blue = 2 - red;
+	for (int y = 0; y < frame.height; ++y) {
+		const std::uint8_t *in = frame.row(0, y);
+		std::uint8_t *out = pixels + static_cast<std::size_t>(y) * pitchBytes;
+		for (int x = 0; x < frame.width; ++x, in += 3, out += 4) {
+			out[0] = in[blue];
+			out[1] = in[1];
+			out[2] = in[red];
+			out[3] = 0xff;
+		}
+	}
+}
+
+} // namespace
+
+std::string GlScanout::Impl::importFrames()
+{
+	Impl &m = *this;
 	if (!eglListHas(eglQueryString(m.display, EGL_EXTENSIONS), "EGL_EXT_image_dma_buf_import"))
 		return "frames uploaded (EGL has no EGL_EXT_image_dma_buf_import)";
 	if (!glCurrentContextHas("GL_OES_EGL_image"))
@@ -189,10 +211,7 @@ std::string importFrames(GlScanout::Impl &m)
 		if (m.images[b] == EGL_NO_IMAGE_KHR)
 			return std::string("frames uploaded (eglCreateImageKHR from a dmabuf: ") + eglErrorName(error) + ")";
 		glBindTexture(GL_TEXTURE_2D, m.sharedTextures[b]);
-		glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-		glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-		glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-		glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+		setLinearClamped();
 		targetTexture(GL_TEXTURE_2D, static_cast<GLeglImageOES>(m.images[b]));
 		if (const GLenum glError = glGetError(); glError != GL_NO_ERROR) {
 			char text[96];
@@ -203,38 +222,6 @@ std::string importFrames(GlScanout::Impl &m)
 	m.imported = true;
 	return "frames through dmabufs";
 }
-
-// Into the bound RGB8 texture.
-void upload(const ImageView &frame) noexcept
-{
-	glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-	if (frame.strides[0] % 3 == 0) {
-		glPixelStorei(GL_UNPACK_ROW_LENGTH, static_cast<GLint>(frame.strides[0] / 3));
-		glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, frame.width, frame.height, GL_RGB, GL_UNSIGNED_BYTE, frame.planes[0]);
-		glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
-	} else { // rows padded to a length GL cannot count in pixels
-		for (int y = 0; y < frame.height; ++y)
-			glTexSubImage2D(GL_TEXTURE_2D, 0, 0, y, frame.width, 1, GL_RGB, GL_UNSIGNED_BYTE, frame.row(0, y));
-	}
-}
-
-// XRGB8888 is a little-endian word: bytes B, G, R, X.
-void toXrgb(const ImageView &frame, std::uint8_t *pixels, std::size_t pitchBytes) noexcept
-{
-	const int red = frame.format == PixelFormat::Rgb888 ? 0 : 2, blue = 2 - red;
-	for (int y = 0; y < frame.height; ++y) {
-		const std::uint8_t *in = frame.row(0, y);
-		std::uint8_t *out = pixels + static_cast<std::size_t>(y) * pitchBytes;
-		for (int x = 0; x < frame.width; ++x, in += 3, out += 4) {
-			out[0] = in[blue];
-			out[1] = in[1];
-			out[2] = in[red];
-			out[3] = 0xff;
-		}
-	}
-}
-
-} // namespace
 
 GlScanout::GlScanout(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 
@@ -309,40 +296,22 @@ Result<std::unique_ptr<GlScanout>> GlScanout::create(DrmApi &api, int fd, const 
 	// One swap per flip: the sink paces the frames, not the swap.
 	eglSwapInterval(m.display, 0);
 
-	std::string log;
-	const GLuint vs = compile(GL_VERTEX_SHADER, kVertexShader, log);
-	const GLuint fs = vs != 0 ? compile(GL_FRAGMENT_SHADER, kFragmentShader, log) : 0;
-	if (fs == 0) {
-		if (vs != 0)
-			glDeleteShader(vs);
-		return internalError(what + ": a shader did not compile: " + log);
-	}
-	m.program = glCreateProgram();
-	glAttachShader(m.program, vs);
-	glAttachShader(m.program, fs);
-	glLinkProgram(m.program);
-	glDeleteShader(vs);
-	glDeleteShader(fs);
-	GLint linked = GL_FALSE;
-	glGetProgramiv(m.program, GL_LINK_STATUS, &linked);
-	if (linked != GL_TRUE)
-		return internalError(what + ": the program did not link");
+	MOODCAM_TRY(linkGlProgram(kVertexShader, kFragmentShader, what + ": the frame", m.program));
 	m.extent = glGetUniformLocation(m.program, "u_extent");
 	m.bgr = glGetUniformLocation(m.program, "u_bgr");
 	glGenVertexArrays(1, &m.vao);
-	glGenTextures(1, &m.texture);
-	glBindTexture(GL_TEXTURE_2D, m.texture);
-	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-	glTexStorage2D(GL_TEXTURE_2D, 1, GL_RGB8, maxWidth, maxHeight);
-	if (glGetError() != GL_NO_ERROR)
-		return unavailable(what + ": cannot allocate a " + std::to_string(maxWidth) + "x" + std::to_string(maxHeight) + " texture");
-
 	const GLubyte *renderer = glGetString(GL_RENDERER);
 	std::string rendererText = renderer != nullptr ? reinterpret_cast<const char *>(renderer) : "";
-	std::string frames = importFrames(m);
+	std::string frames = m.importFrames();
+	if (!m.imported) {
+		glGenTextures(1, &m.texture);
+		glBindTexture(GL_TEXTURE_2D, m.texture);
+		setLinearClamped();
+		glTexStorage2D(GL_TEXTURE_2D, 1, GL_RGB8, maxWidth, maxHeight);
+		if (glGetError() != GL_NO_ERROR)
+			return unavailable(what + ": cannot allocate a " + std::to_string(maxWidth) + "x" + std::to_string(maxHeight) +
+					   " texture");
+	}
 	m.release();
 	std::unique_ptr<GlScanout> scanout(new GlScanout(std::move(impl)));
 	scanout->renderer_ = std::move(rendererText);

@@ -41,9 +41,8 @@ public:
 	// written into one in turn), or "frames uploaded (why not)" (glTexSubImage2D).
 	const std::string &framePath() const noexcept { return frames_; }
 
-	struct Impl;
-
 private:
+	struct Impl;
 	explicit GlScanout(std::unique_ptr<Impl> impl);
 	std::uint32_t swapAndLock() noexcept;
 

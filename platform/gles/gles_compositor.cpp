@@ -1,6 +1,8 @@
 // GLES 3 passes of the composition: the face and mouth layers, the Gaussian and Laplacian pyramids, the blend.
 #include "platform/gles/gles_compositor.hpp"
 
+#include "platform/gles/gl_program.hpp"
+
 #include "core/render/spherical_harmonics.hpp"
 
 #include <algorithm>
@@ -323,57 +325,9 @@ void main()
 }
 )";
 
-Status compileShader(GLenum type, const std::string &source, const char *what, GLuint &out)
-{
-	const GLuint shader = glCreateShader(type);
-	if (shader == 0)
-		return internalError(std::string("GLES compositor: glCreateShader for the ") + what + " program failed");
-	const char *text = source.c_str();
-	glShaderSource(shader, 1, &text, nullptr);
-	glCompileShader(shader);
-	GLint ok = GL_FALSE;
-	glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
-	if (ok != GL_TRUE) {
-		GLint length = 0;
-		glGetShaderiv(shader, GL_INFO_LOG_LENGTH, &length);
-		std::string log(static_cast<std::size_t>(std::max(length, 1)), '\0');
-		glGetShaderInfoLog(shader, length, nullptr, log.data());
-		glDeleteShader(shader);
-		log.resize(std::strlen(log.c_str()));
-		return internalError(std::string("GLES compositor: the ") + what + (type == GL_VERTEX_SHADER ? " vertex" : " fragment") +
-				     " shader does not compile: " + log);
-	}
-	out = shader;
-	return Status::ok();
-}
-
 Status linkProgram(const std::string &vertex, const std::string &fragment, const char *what, GLuint &out)
 {
-	GLuint vs = 0, fs = 0;
-	MOODCAM_TRY(compileShader(GL_VERTEX_SHADER, kHeader + vertex, what, vs));
-	if (Status s = compileShader(GL_FRAGMENT_SHADER, kHeader + fragment, what, fs); !s) {
-		glDeleteShader(vs);
-		return s;
-	}
-	const GLuint program = glCreateProgram();
-	glAttachShader(program, vs);
-	glAttachShader(program, fs);
-	glLinkProgram(program);
-	glDeleteShader(vs); // flagged; freed with the program
-	glDeleteShader(fs);
-	GLint ok = GL_FALSE;
-	glGetProgramiv(program, GL_LINK_STATUS, &ok);
-	if (ok != GL_TRUE) {
-		GLint length = 0;
-		glGetProgramiv(program, GL_INFO_LOG_LENGTH, &length);
-		std::string log(static_cast<std::size_t>(std::max(length, 1)), '\0');
-		glGetProgramInfoLog(program, length, nullptr, log.data());
-		glDeleteProgram(program);
-		log.resize(std::strlen(log.c_str()));
-		return internalError(std::string("GLES compositor: the ") + what + " program does not link: " + log);
-	}
-	out = program;
-	return Status::ok();
+	return linkGlProgram(kHeader + vertex, kHeader + fragment, std::string("GLES compositor: the ") + what, out);
 }
 
 GLuint makeTexture(GLenum internalFormat, int width, int height, GLint filter)
